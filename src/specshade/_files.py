@@ -77,7 +77,10 @@ _FOLDER_SYNC_ERRORS = {errno.EINVAL, errno.ENOTSUP, errno.EOPNOTSUPP, errno.EACC
 def _named(error: OSError, path: Path, *ours) -> OSError:
     """``error`` as an :class:`OSError` of the same kind that names ``path``, where it named
     no file or one of ``ours`` (the temporary file, the resolved target)."""
-    if error.errno is None or error.filename not in (None, *map(str, ours)):
+    filename = error.filename
+    if isinstance(filename, os.PathLike):
+        filename = os.fspath(filename)
+    if error.errno is None or filename not in (None, *map(str, ours)):
         return error
     named = OSError(error.errno, error.strerror or os.strerror(error.errno), str(path))
     named.__cause__ = error
