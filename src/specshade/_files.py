@@ -168,9 +168,9 @@ def _sync_folder(folder: Path) -> None:
 class _Pending:
     """One write, staged (a temporary file beside the target) and then committed."""
 
-    def __init__(self, path, write: Writer):
+    def __init__(self, path, write: Writer | bytes):
         self.path = Path(os.fspath(path))
-        self.write = write
+        self.write = write if callable(write) else lambda file, data=bytes(write): file.write(data)
         self.target, self.stream = _resolve(self.path)
         self.temporary: Path | None = None
         self.created: list[Path] = []
@@ -234,7 +234,7 @@ class _Pending:
         self.created = []
 
 
-def write_together(writes: Iterable[tuple[object, Writer]]) -> list[Path]:
+def write_together(writes: Iterable[tuple[object, Writer | bytes]]) -> list[Path]:
     """Write several files, each by the module's rule, so that a failure changes none of them.
 
     Every path is checked first, then every regular file is staged beside its target, then
@@ -246,7 +246,8 @@ def write_together(writes: Iterable[tuple[object, Writer]]) -> list[Path]:
     Parameters
     ----------
     writes
-        ``(path, write)`` pairs; ``write(file)`` writes one file's bytes to a binary file.
+        ``(path, content)`` pairs: ``content`` is the file's bytes, or ``write`` as for
+        :func:`write_atomically`.
 
     Returns
     -------
@@ -290,7 +291,7 @@ def write_atomically(path, write: Writer) -> Path:
 
 def write_bytes(path, data: bytes) -> Path:
     """Write ``data`` to ``path`` by the module's rule."""
-    return write_atomically(path, lambda file: file.write(data))
+    return write_together([(path, data)])[0]
 
 
 def write_text(path, text: str, encoding: str = "utf-8") -> Path:

@@ -19,13 +19,14 @@ before 8-bit rounding and without labels.
 
 from __future__ import annotations
 
-import json
 import os
 from pathlib import Path
 
 import numpy as np
 
-from .image import write_atomically
+from .._files import write_together
+from .._json import dumps
+from .image import png_bytes
 from .pipeline import render, validate_size
 from .scene import Scene, load_scene
 
@@ -112,7 +113,9 @@ def compare(
     n, size, shading, lobe, normalize
         As for :func:`~specshade.render.render`; ``size`` at least 7 x 7.
     out_dir
-        Folder for ``contact_sheet.png`` and ``metrics.json`` (created if needed).
+        Folder for ``contact_sheet.png`` and ``metrics.json`` (created if needed). Every
+        file is written atomically, and all together, after every image is rendered: a
+        failure leaves none of them changed.
     save_images
         Also write each method's image as ``<method>.png``.
 
@@ -152,13 +155,17 @@ def compare(
         "space": "sRGB-encoded values in [0, 1]",
         "methods": metrics,
     }
-    out_dir.mkdir(parents=True, exist_ok=True)
-    write_contact_sheet(out_dir / SHEET_NAME, reference, results, metrics, report)
-    text = json.dumps(report, indent=2, sort_keys=False) + "\n"
-    write_atomically(out_dir / METRICS_NAME, lambda temporary: Path(temporary).write_text(text))
+    sheet = contact_sheet(reference, results, metrics, report)
+    files = [
+        (out_dir / SHEET_NAME, lambda file: sheet.savefig(file, format="png")),
+        (out_dir / METRICS_NAME, (dumps(report, indent=2) + "\n").encode()),
+    ]
     if save_images:
-        for key, result in results.items():
-            result.save_png(out_dir / f"{_file_stem(key)}.png")
+        files += [
+            (out_dir / f"{_file_stem(key)}.png", png_bytes(result.srgb8))
+            for key, result in results.items()
+        ]
+    write_together(files)  # all of them, or on failure none
     return report
 
 
@@ -166,10 +173,11 @@ def _file_stem(key: str) -> str:
     return "".join(c if c.isalnum() or c in "-_=." else "_" for c in key)
 
 
-def write_contact_sheet(path, reference, results, metrics, report) -> Path:
-    """One row per method: its image, and its difference from the reference as a heatmap
-    with a colour bar (scaled to that method's own largest difference, at least 1/255). The
-    reference itself comes first where it was not asked for."""
+def contact_sheet(reference, results, metrics, report):
+    """A :class:`matplotlib.figure.Figure` with one row per method: its image, and its
+    difference from the reference as a heatmap with a colour bar (scaled to that method's own
+    largest difference, at least 1/255). The reference itself comes first where it was not
+    asked for."""
     # A bare Figure draws with the Agg canvas and leaves pyplot's global state alone.
     from matplotlib.figure import Figure
 
@@ -225,4 +233,4 @@ def write_contact_sheet(path, reference, results, metrics, report) -> Path:
         + (", normalized" if report["normalize"] else ""),
         fontsize=10,
     )
-    return write_atomically(path, lambda temporary: figure.savefig(temporary, format="png"))
+    return figure

@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
+import io
 import math
-import os
-import tempfile
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -12,6 +11,7 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
+from .._files import write_bytes
 from .parallel import run_in_parallel
 
 
@@ -52,29 +52,18 @@ def to_srgb8(linear: np.ndarray) -> np.ndarray:
     return out
 
 
-def write_atomically(path, write) -> Path:
-    """Call ``write(temporary_path)`` then rename it to ``path``: readers never see half a file."""
-    path = Path(os.fspath(path))
-    folder = path.parent if str(path.parent) else Path(".")
-    folder.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
-    os.close(handle)
-    try:
-        write(temporary)
-        os.replace(temporary, path)
-    except BaseException:
-        if os.path.exists(temporary):
-            os.unlink(temporary)
-        raise
-    return path
+def png_bytes(pixels: np.ndarray) -> bytes:
+    """An ``(H, W, 3)`` uint8 array encoded as a PNG file."""
+    from PIL import Image
+
+    buffer = io.BytesIO()
+    Image.fromarray(np.ascontiguousarray(pixels), mode="RGB").save(buffer, format="PNG")
+    return buffer.getvalue()
 
 
 def save_png(pixels: np.ndarray, path) -> Path:
-    """Write an ``(H, W, 3)`` uint8 array as a PNG file, atomically."""
-    from PIL import Image
-
-    image = Image.fromarray(np.ascontiguousarray(pixels), mode="RGB")
-    return write_atomically(path, lambda temporary: image.save(temporary, format="PNG"))
+    """Write an ``(H, W, 3)`` uint8 array as a PNG file, atomically (:mod:`specshade._files`)."""
+    return write_bytes(path, png_bytes(pixels))
 
 
 def draw_labels(pixels: np.ndarray, labels, camera, size) -> np.ndarray:
@@ -138,5 +127,5 @@ class RenderResult:
         return draw_labels(pixels, self.labels, self.camera, self.size)
 
     def save_png(self, path) -> Path:
-        """Write :attr:`srgb8` to ``path`` as PNG (through a temporary file and a rename)."""
+        """Write :attr:`srgb8` to ``path`` as PNG, atomically (:mod:`specshade._files`)."""
         return save_png(self.srgb8, path)
