@@ -25,14 +25,13 @@ The source paper (see the project's notes on it); Schlick (1994); Lyon (1993).
 
 from __future__ import annotations
 
-import json
 import math
-import os
 from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
 
+from .._files import write_json
 from .._ops import UFUNC_KINDS, OpCounter
 from ..fitting import fit
 from ..lobes import method_names, prepare, specular
@@ -49,8 +48,6 @@ __all__ = [
     "evaluate_claims",
     "transcendental_functions",
     "write_claims_json",
-    "write_json_atomically",
-    "write_text_atomically",
 ]
 
 PAPER_N = tuple(range(1, 257))  # the paper's range of exponents
@@ -728,49 +725,8 @@ def evaluate_claims() -> list[dict]:
     return [claim() for claim in CLAIMS]
 
 
-def _jsonable(value):
-    """Plain JSON types; non-finite floats become ``None`` (JSON has no NaN)."""
-    if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, (bool, np.bool_)):
-        return bool(value)
-    if isinstance(value, (int, np.integer)):
-        return int(value)
-    if isinstance(value, (float, np.floating)):
-        return float(value) if math.isfinite(value) else None
-    if isinstance(value, np.ndarray):
-        return _jsonable(value.tolist())
-    return value
-
-
-def write_text_atomically(path, text: str) -> Path:
-    """Write ``text`` to ``path`` through a temporary file beside it, renamed into place.
-
-    A reader never sees a half-written file: the rename replaces the old one at once.
-    """
-    path = Path(path)
-    temporary = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        temporary.write_text(text, encoding="utf-8")
-        os.replace(temporary, path)
-    except BaseException:
-        temporary.unlink(missing_ok=True)
-        raise
-    return path
-
-
-def write_json_atomically(data, path) -> Path:
-    """Write ``data`` as JSON to ``path`` (parents created), atomically."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    text = json.dumps(_jsonable(data), indent=1, allow_nan=False) + "\n"
-    return write_text_atomically(path, text)
-
-
 def write_claims_json(path, claims: list[dict] | None = None) -> Path:
-    """Write the claims as a JSON list, atomically (a temporary file renamed into place).
+    """Write the claims as a JSON list, atomically (:mod:`specshade._files`).
 
     Parameters
     ----------
@@ -784,4 +740,4 @@ def write_claims_json(path, claims: list[dict] | None = None) -> Path:
     pathlib.Path
         ``path``.
     """
-    return write_json_atomically(claims if claims is not None else evaluate_claims(), path)
+    return write_json(path, claims if claims is not None else evaluate_claims())

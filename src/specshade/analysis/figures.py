@@ -39,6 +39,7 @@ if "matplotlib.pyplot" not in sys.modules:
 import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
+from .._files import write_atomically  # noqa: E402
 from ..fitting import fit, fitted  # noqa: E402
 from ..lobes import method_names, prepare, specular  # noqa: E402
 from ..lobes.kuijk_blake1989 import kuijk_blake_constants  # noqa: E402
@@ -512,12 +513,8 @@ FIGURES: tuple[FigureSpec, ...] = (
 
 
 def save_figure(figure: Figure, path) -> Path:
-    """Write ``figure`` as a PNG to ``path`` (through a temporary file renamed into place)."""
-    path = Path(path)
-    temporary = path.with_name(f".{path.name}.tmp")
-    figure.savefig(temporary, dpi=DPI, format="png")
-    temporary.replace(path)
-    return path
+    """Write ``figure`` as a PNG to ``path``, atomically (:mod:`specshade._files`)."""
+    return write_atomically(path, lambda file: figure.savefig(file, dpi=DPI, format="png"))
 
 
 def save_all(out_dir, progress: Callable[[str, int, int], None] | None = None) -> list[Path]:
@@ -536,7 +533,6 @@ def save_all(out_dir, progress: Callable[[str, int, int], None] | None = None) -
         The files written, in the order of :data:`FIGURES`.
     """
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
     paths = []
     for done, spec in enumerate(FIGURES, start=1):
         figure, _ = spec.build()

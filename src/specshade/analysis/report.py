@@ -24,9 +24,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Iterable
 
+from .._files import write_json, write_text
 from ..lobes import get_method, method_names
 from ..lobes.lut import N_HIGH
-from .claims import evaluate_claims, write_json_atomically, write_text_atomically
+from .claims import evaluate_claims
 from .figures import FIGURES, save_figure
 from .lutsize import PAPER_BOUND_BYTES, lut_size_analysis
 from .metrics import measure
@@ -74,7 +75,7 @@ class ReportContext:
 
     def write_json(self, name: str, data) -> Path:
         """Write a data file beside the page (atomically) and list it in the data section."""
-        path = write_json_atomically(data, self.out_dir / name)
+        path = write_json(self.out_dir / name, data)
         if name not in self.data_files:
             self.data_files.append(name)
         return path
@@ -438,7 +439,7 @@ def write_report(
     out_dir = _prepare_directory(out_dir)
     context = ReportContext(out_dir=out_dir, progress=progress)
     sections = make_report_sections(context, extra_sections)
-    path = write_text_atomically(out_dir / "index.html", render_html(sections))
+    path = write_text(out_dir / "index.html", render_html(sections))
     context.advance("index.html")
     return path
 

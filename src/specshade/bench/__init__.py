@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
+from .. import _files
 from ..lobes import method_names
 from .frames import frame_benchmark
 from .kernels import DEFAULT_SIZE, QUICK_SIZE, kernel_benchmark, machine_description
@@ -48,10 +48,5 @@ def run_benchmark(
 
 
 def write_json(result: dict, path) -> Path:
-    """Write the benchmark's result as JSON, atomically."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    temporary = path.with_name(path.name + ".tmp")
-    temporary.write_text(json.dumps(result, indent=2) + "\n", encoding="utf-8")
-    temporary.replace(path)
-    return path
+    """Write the benchmark's result as JSON, atomically (:mod:`specshade._files`)."""
+    return _files.write_json(path, result, indent=2)

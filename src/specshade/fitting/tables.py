@@ -14,6 +14,7 @@ from functools import lru_cache
 from importlib import resources
 from pathlib import Path
 
+from .._files import write_json
 from .minimax import solve_minimax
 
 TABLE_N = tuple(range(1, 257))
@@ -140,14 +141,9 @@ def generate_tables(n_values=TABLE_N, progress=None) -> dict:
 
 
 def write_tables(tables: dict, path: Path | None = None) -> Path:
-    """Write ``tables`` as JSON, atomically (a temporary file renamed into place)."""
+    """Write ``tables`` as compact JSON, atomically (:mod:`specshade._files`)."""
     path = Path(path) if path is not None else table_path()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    temporary = path.with_suffix(path.suffix + ".tmp")
-    with temporary.open("w", encoding="utf-8") as handle:
-        json.dump(tables, handle, indent=None, separators=(",", ":"))
-        handle.write("\n")
-    temporary.replace(path)
+    write_json(path, tables, indent=None, separators=(",", ":"))
     load_tables.cache_clear()
     _row_index.cache_clear()
     return path
