@@ -4,7 +4,9 @@ The renderer is small stages, each in its own module:
 
 * :mod:`~specshade.render.scene` and :mod:`~specshade.render.mesh`: scenes, materials,
   lights, the built-in scenes and mesh files read through trimesh (normals computed with a
-  crease angle where a file has none);
+  crease angle where a file has none); :mod:`~specshade.render.teapot` (the Utah teapot from
+  Newell's Bézier patches) and :mod:`~specshade.render.knot` (a knotted tube), built-in
+  meshes with exact normals;
 * :mod:`~specshade.render.camera`: look-at cameras and automatic framing;
 * :mod:`~specshade.render.raster`: vertex stage, near-plane clipping, fixed-point edge
   functions with the top-left rule, a depth buffer, row bands rasterized in parallel;
@@ -27,6 +29,7 @@ from __future__ import annotations
 from .camera import Camera, frame_bounds, frame_points
 from .compare import compare, image_metrics
 from .image import RenderResult, encode_srgb, to_srgb8
+from .knot import knot_mesh
 from .mesh import Mesh, load_mesh_file, make_mesh, smooth_normals
 from .pipeline import MAX_IMAGE_SIDE, render, validate_size
 from .scene import (
@@ -42,6 +45,7 @@ from .scene import (
     torus_mesh,
 )
 from .shading import LOBES, SHADINGS, energy_normalization
+from .teapot import teapot_mesh
 
 __all__ = [
     "Camera",
@@ -61,6 +65,7 @@ __all__ = [
     "frame_bounds",
     "frame_points",
     "image_metrics",
+    "knot_mesh",
     "load_mesh_file",
     "load_scene",
     "make_mesh",
@@ -69,6 +74,7 @@ __all__ = [
     "scene_names",
     "smooth_normals",
     "sphere_mesh",
+    "teapot_mesh",
     "to_srgb8",
     "torus_mesh",
     "validate_size",

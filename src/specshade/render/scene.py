@@ -2,15 +2,28 @@ r"""Scenes: meshes with materials, lights, a camera; the built-in scenes; :func:
 
 Built-in scenes
 ---------------
+Always available, generated here with exact normals; nothing is read from a file:
+
 ``sphere``
     A unit sphere (subdivided icosahedron, exact normals).
 ``torus``
     A torus of radii 1 and 0.4, tilted towards the camera (exact normals).
 ``spheres``
     A row of five spheres with exponents n = 1, 4, 16, 64, 256, each labelled below.
-``teapot``, ``bunny``, ``suzanne``, ``spot`` (and any other mesh file in the folder)
-    The classic test models in the shared mesh folder: ``$SPECSHADE_MESHES`` when set, else
-    ``../shared/meshes`` beside the repository.
+``teapot``
+    The Utah teapot tessellated from Newell's Bézier patches (:mod:`~specshade.render.teapot`),
+    normals from the patches' derivatives: 9120 triangles.
+``knot``
+    A tube around a trefoil knot with exact normals (:mod:`~specshade.render.knot`):
+    131072 triangles, the heavy scene of the frame benchmark.
+
+Shared meshes
+-------------
+Optional: the classic test models in the shared mesh folder, ``$SPECSHADE_MESHES`` when set,
+else ``../shared/meshes`` beside the repository, by their file names (``bunny``, ``suzanne``,
+``spot`` there). A file whose name is a built-in scene's is reached by that name with
+``-mesh`` added: ``teapot-mesh`` is the folder's ``teapot.obj``. Where the folder is absent
+these names are not offered, and asking for one says which folder is missing.
 
 Any other argument is taken as the path of a mesh file.
 
@@ -251,6 +264,10 @@ class Scene:
     def with_lights(self, lights) -> "Scene":
         return replace(self, lights=tuple(lights))
 
+    def with_view(self, view_direction) -> "Scene":
+        """The same scene framed from ``view_direction`` (from its centre towards the eye)."""
+        return replace(self, view_direction=tuple(unit(view_direction, "view direction")))
+
 
 def default_lights(bounds, camera: Camera) -> tuple:
     """A key light above left of the camera and a weaker warm point light to its right.
@@ -343,26 +360,34 @@ def mesh_folder() -> Path:
 
 
 def shared_mesh_names() -> dict[str, Path]:
-    """Scene names of the mesh files in :func:`mesh_folder` (empty where it is absent)."""
+    """Scene names of the mesh files in :func:`mesh_folder` (empty where it is absent).
+
+    A file named like a built-in scene gets ``-mesh`` added (``teapot.obj``: ``teapot-mesh``).
+    """
     folder = mesh_folder()
     if not folder.is_dir():
         return {}
     names = {}
     for path in sorted(folder.iterdir()):
         if path.suffix.lower() in MESH_EXTENSIONS and path.is_file():
-            names[path.stem.lower()] = path
+            stem = path.stem.lower()
+            names[stem + SHADOWED_SUFFIX if stem in GENERATED_SCENES else stem] = path
     for alias, stem in MESH_ALIASES.items():
         if stem in names:
             names[alias] = names[stem]
     return names
 
 
-GENERATED_SCENES = ("sphere", "torus", "spheres")
-SHARED_SCENES = ("teapot", "bunny", "suzanne", "spot")
+GENERATED_SCENES = ("sphere", "torus", "spheres", "teapot", "knot")
+# The shared folder's models by name (where the folder holds them).
+SHARED_SCENES = ("teapot-mesh", "bunny", "suzanne", "spot")
+# A shared file named like a built-in scene is reached by its name and this suffix.
+SHADOWED_SUFFIX = "-mesh"
 
 
 def scene_names() -> list[str]:
-    """Every name :func:`load_scene` accepts here (the shared meshes only where present)."""
+    """Every name :func:`load_scene` accepts here: the built-in scenes, always, then the
+    shared meshes where their folder is present."""
     return list(GENERATED_SCENES) + [
         name for name in shared_mesh_names() if name not in GENERATED_SCENES
     ]
@@ -439,9 +464,12 @@ def spheres_scene(exponents=SPHERES_EXPONENTS, subdivisions: int = 4) -> Scene:
     )
 
 
+TEAPOT_VIEW = (0.45, 0.45, 1.0)
+KNOT_VIEW = (0.0, 0.3, 1.0)
+
 # How each shared model is best seen (from the target towards the eye), and which way is up.
 _SHARED_VIEWS = {
-    "teapot": {"view_direction": (0.45, 0.45, 1.0)},
+    "teapot": {"view_direction": TEAPOT_VIEW},
     "stanford-bunny": {"view_direction": (0.2, 0.25, 1.0)},
     "suzanne": {"view_direction": (0.0, 0.1, 1.0)},
     "spot": {"view_direction": (1.0, 0.35, -1.0)},
@@ -458,6 +486,7 @@ def load_scene(
     crease_angle: float = 60.0,
     weighting: str = "angle",
     subdivisions: int | None = None,
+    view_direction=None,
 ) -> Scene:
     """A built-in scene by name, or the scene of a mesh file.
 
@@ -472,9 +501,14 @@ def load_scene(
     camera
         A :class:`~specshade.render.camera.Camera` instead of automatic framing.
     normals, crease_angle, weighting
-        How mesh files get their normals (see :func:`~specshade.render.mesh.load_mesh_file`).
+        How mesh files get their normals (see :func:`~specshade.render.mesh.load_mesh_file`);
+        the built-in scenes have exact normals and ignore them.
     subdivisions
-        For ``sphere`` and ``spheres``: the icosahedron's subdivision level (5 and 4).
+        For ``sphere`` and ``spheres``: the icosahedron's subdivision level (5 and 4); for
+        ``teapot``: steps per patch edge (12, see :func:`~specshade.render.teapot.teapot_mesh`).
+    view_direction
+        For automatic framing: from the scene's centre towards the eye, instead of the
+        scene's own (ignored with ``camera``).
 
     Raises
     ------
@@ -495,6 +529,8 @@ def load_scene(
         scene = scene.with_lights(lights)
     if camera is not None:
         scene = scene.with_camera(camera)
+    if view_direction is not None:
+        scene = scene.with_view(view_direction)
     return scene
 
 
@@ -521,6 +557,15 @@ def _build_scene(name_or_path, normals, crease_angle, weighting, subdivisions) -
         return Scene((torus_mesh(),), view_direction=(0.0, 0.35, 1.0), name="torus")
     if key == "spheres":
         return spheres_scene(subdivisions=4 if subdivisions is None else subdivisions)
+    if key == "teapot":
+        from .teapot import DEFAULT_SUBDIVISIONS, teapot_mesh
+
+        mesh = teapot_mesh(DEFAULT_SUBDIVISIONS if subdivisions is None else subdivisions)
+        return Scene((mesh,), view_direction=TEAPOT_VIEW, name="teapot")
+    if key == "knot":
+        from .knot import knot_mesh
+
+        return Scene((knot_mesh(),), view_direction=KNOT_VIEW, name="knot")
     shared = shared_mesh_names()
     if key in shared:
         return _build_scene(shared[key], normals, crease_angle, weighting, subdivisions)
