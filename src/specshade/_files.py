@@ -31,7 +31,8 @@ report twice gives the same modes both times. A device or FIFO written through k
 
 :func:`write_together` writes several files so that a failure leaves none of them changed
 (short of a failure between two renames), and :func:`check_writable` applies the same rule to
-a path without writing anything, for a command to refuse its arguments before any work.
+a path without writing anything (:func:`check_writable_folder` to a folder), for a command to
+refuse its arguments before any work.
 
 Examples
 --------
@@ -59,6 +60,7 @@ from ._json import dumps
 
 __all__ = [
     "check_writable",
+    "check_writable_folder",
     "write_atomically",
     "write_bytes",
     "write_json",
@@ -323,8 +325,35 @@ def check_writable(path) -> None:
             raise PermissionError(errno.EACCES, os.strerror(errno.EACCES), str(path))
         return
     # A regular file is replaced, not opened: only its folder's permissions matter.
-    missing = _missing_folders(path, target.parent)
-    existing = missing[0].parent if missing else target.parent
+    _check_folder(path, target.parent)
+
+
+def check_writable_folder(path) -> None:
+    """Refuse, without creating anything, a folder that files cannot be written into: a path
+    that is not a folder (a link to one is followed), a file in the way of it, or a folder
+    (the nearest one that exists) where no file can be created.
+
+    Raises
+    ------
+    OSError
+        Naming ``path``: :class:`NotADirectoryError` where it, or a part of it, is a file.
+    """
+    path = Path(os.fspath(path))
+    folder = Path(os.path.realpath(path))
+    try:
+        mode = os.stat(folder).st_mode
+    except FileNotFoundError:
+        mode = None
+    except OSError as error:
+        raise _named(error, path, folder) from None
+    if mode is not None and not stat.S_ISDIR(mode):
+        raise NotADirectoryError(errno.ENOTDIR, os.strerror(errno.ENOTDIR), str(path))
+    _check_folder(path, folder)
+
+
+def _check_folder(path: Path, folder: Path) -> None:
+    missing = _missing_folders(path, folder)
+    existing = missing[0].parent if missing else folder
     # access() answers for the real user and tells a read-only file system (EROFS).
     if not os.access(existing, os.W_OK | os.X_OK):
         error = errno.EROFS if _read_only(existing) else errno.EACCES

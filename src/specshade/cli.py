@@ -23,11 +23,9 @@ Every bad argument ends the program with one line on stderr,
 
 from __future__ import annotations
 
-import json
 import math
 import re
 import sys
-import tempfile
 from pathlib import Path
 
 import click
@@ -36,7 +34,8 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.table import Table
 from rich.text import Text
 
-from . import __version__
+from . import __version__, _files
+from ._json import dumps
 from ._validation import validate_epicenter, validate_exponent
 from .lobes import LobeMethod, get_method, method_names
 
@@ -205,54 +204,32 @@ def check_method_arguments(record: LobeMethod, n, options: dict) -> None:
         )
 
 
-def _probe_directory(target: Path, folder: Path) -> None:
-    """Create ``folder`` and write a scratch file in it, or refuse ``target`` in one line."""
-    existing = folder.absolute()
-    while not existing.exists() and existing != existing.parent:
-        existing = existing.parent
-    if not existing.is_dir():
-        raise ArgumentError(f"cannot write to '{target}': '{existing}' is not a directory")
+def _refuse_unwritable(check, path: Path) -> None:
     try:
-        folder.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryFile(dir=folder):
-            pass
+        check(path)
     except OSError as error:
         reason = error.strerror or str(error)
-        raise ArgumentError(f"cannot write to '{target}': {reason}") from None
+        raise ArgumentError(f"cannot write to '{path}': {reason}") from None
 
 
 def check_writable_file(path: Path) -> None:
-    """Refuse, before any work, a file path that cannot be written."""
-    if path.is_dir():
-        raise ArgumentError(f"cannot write to '{path}': it is a directory")
-    _probe_directory(path, path.parent)
+    """Refuse, before any work and creating nothing, a file path that cannot be written (by
+    the rule of :mod:`specshade._files`: a folder or a block device is refused, a device or
+    FIFO is written through)."""
+    _refuse_unwritable(_files.check_writable, path)
 
 
 def check_writable_directory(path: Path) -> None:
-    """Refuse, before any work, a directory that cannot be created or written into."""
-    if path.exists() and not path.is_dir():
-        raise ArgumentError(f"cannot write to '{path}': it exists and is not a directory")
-    _probe_directory(path, path)
+    """Refuse, before any work and creating nothing, a directory that cannot be created or
+    written into."""
+    _refuse_unwritable(_files.check_writable_folder, path)
 
 
 # --------------------------------------------------------------------------- formatting
 
 
-def _jsonable(value):
-    """``value`` with numpy scalars and tuples made plain; non-finite floats become ``None``."""
-    if isinstance(value, dict):
-        return {str(key): _jsonable(item) for key, item in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(item) for item in value]
-    if hasattr(value, "tolist"):
-        return _jsonable(value.tolist())
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
-
-
 def _echo_json(value) -> None:
-    click.echo(json.dumps(_jsonable(value), indent=2, allow_nan=False))
+    click.echo(dumps(value, indent=2))
 
 
 def _number(value) -> str:
@@ -681,6 +658,8 @@ def glsl_command(method_name, n_text, uniform, precision, one_minus_t, arccos, o
     n = None if uniform else parse_exponent(n_text)
     if n is not None:
         check_method_arguments(record, n, options)
+    if out_path is not None:
+        check_writable_file(out_path)
     lobe = export_lobe(record.name, n, uniform=uniform, precision=precision,
                        one_minus_t=one_minus_t, arccos=arccos, **options)
     if out_path is None:
@@ -691,14 +670,14 @@ def glsl_command(method_name, n_text, uniform, precision, one_minus_t, arccos, o
         return
     import numpy as np
 
-    check_writable_file(out_path)
-    out_path.write_text(lobe.code)
-    written = [str(out_path)]
+    # Everything is computed: check every path, then write all the files or none.
+    files = {out_path: lobe.code.encode("utf-8")}
     for sampler, table in lobe.textures.items():
         table_path = out_path.with_name(f"{out_path.stem}.{sampler}.npy")
-        np.save(table_path, table)
-        written.append(str(table_path))
-    click.echo("wrote " + ", ".join(written))
+        check_writable_file(table_path)
+        files[table_path] = lambda file, table=table: np.save(file, table)
+    _files.write_together(files.items())
+    click.echo("wrote " + ", ".join(str(path) for path in files))
 
 
 @cli.command("bench")
