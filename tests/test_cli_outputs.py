@@ -62,6 +62,22 @@ def test_render_fails_leaving_no_file_and_no_folder(tmp_path, args, needle):
     assert needle in fails_leaving_nothing(tmp_path, *argv)
 
 
+@pytest.mark.parametrize(
+    "args",
+    [["--option", "squarings=-1"], ["--size", "0x10"], ["--method", "lut", "--option", "samples=1"]],
+)
+def test_render_checks_every_argument_before_loading_the_scene(tmp_path, monkeypatch, args):
+    import specshade.render.pipeline as pipeline
+
+    def load_scene(*_, **__):
+        raise AssertionError("the scene was loaded before the arguments were checked")
+
+    monkeypatch.setattr(pipeline, "load_scene", load_scene)
+    line = fails_leaving_nothing(tmp_path, "render", "--scene", "torus", *args,
+                                 "--out", str(tmp_path / "x.png"))
+    assert "scene was loaded" not in line
+
+
 def test_render_refuses_a_path_under_a_file(tmp_path):
     (tmp_path / "file").write_text("x")
     line = fails_leaving_nothing(tmp_path, "render", "--scene", "sphere", "--size", SIZE,

@@ -574,9 +574,12 @@ def render_command(scene, method_name, n_text, size_text, out_path, shading, lob
     size = parse_size(size_text)
     options = parse_options(option_pairs)
     check_method_arguments(record, n, options)
-    check_writable_file(out_path)
-    from .render import render
+    from .lobes import prepare
+    from .render import render, validate_size
 
+    validate_size(size)
+    prepare(record.name, n, **options)  # the options' values, before the scene is loaded
+    check_writable_file(out_path)
     result = render(scene, record.name, n, size=size, shading=shading, lobe=lobe,
                     normalize=normalize, cull_back_faces=cull, backend=backend, **options)
     written = result.save_png(out_path)
