@@ -1,15 +1,21 @@
-"""Operations shared by every lobe formula, on three kinds of argument.
+"""Operations shared by every lobe formula, on four kinds of argument.
 
 Each lobe formula in :mod:`specshade.lobes` is written once, as a plain Python function of a
 clamped cosine ``t`` and of per-``n`` constants. The same function runs
 
 * on numpy arrays (the vectorized path),
 * inside a numba kernel (the compiled path: the overloads below give numba a scalar version),
-* on an :class:`OpCounter` (the operation counts of :func:`specshade.operation_counts`).
+* on an :class:`OpCounter` (the operation counts of :func:`specshade.operation_counts`),
+* on a :class:`specshade.codegen.trace.Traced` number (the expression graph that
+  :mod:`specshade.codegen` prints as shader code).
 
 So a formula may use ``+ - * /`` with Python scalars, the numpy ufuncs listed in
 :data:`UFUNC_KINDS`, loops over Python ranges or tuples, and the two helpers of this module,
 :func:`where_less` (a branch-free select) and :func:`gather` (a table read).
+
+An argument type that records operations rather than computing them takes these two helpers
+over by defining the static methods ``__specshade_where_less__(x, edge, if_less, otherwise)``
+and ``__specshade_gather__(table, index)``; this module needs no import of it.
 """
 
 from __future__ import annotations
@@ -157,6 +163,10 @@ def where_less(x, edge, if_less, otherwise):
     if isinstance(x, OpCounter):
         chosen = if_less if x.value < OpCounter._value(edge) else otherwise
         return x._derive(OpCounter._value(chosen), "comparisons")
+    for value in (x, edge, if_less, otherwise):
+        hook = getattr(type(value), "__specshade_where_less__", None)
+        if hook is not None:
+            return hook(x, edge, if_less, otherwise)
     return np.where(x < edge, if_less, otherwise)
 
 
@@ -164,6 +174,9 @@ def gather(table, index):
     """``table[index]`` for an integral-valued float index (a table read)."""
     if isinstance(index, OpCounter):
         return index._derive(float(table[int(index.value)]), "lookups")
+    hook = getattr(type(index), "__specshade_gather__", None)
+    if hook is not None:
+        return hook(table, index)
     return table[np.asarray(index).astype(np.intp)]
 
 

@@ -1,0 +1,143 @@
+r"""The graph run again in numpy float32: the reference that emitted code is held to.
+
+:func:`evaluate` replays a :class:`~specshade.codegen.trace.Graph` node by node with the
+numpy float32 operations the formula performed, so on any float32 input it returns, bit for
+bit, what :func:`specshade.specular` returns with ``backend="numpy"`` (the test suite checks
+it). It also evaluates ``fma`` nodes, which numpy lacks, with one rounding, and it can move
+chosen nodes by a given error, which gives :func:`envelope`: the range the lobe can take when
+each transcendental function is off by at most a stated amount, as another library's is.
+"""
+
+from __future__ import annotations
+
+import itertools
+from typing import Callable
+
+import numpy as np
+
+from .trace import COMPARISONS, Graph, Node
+
+__all__ = ["envelope", "evaluate", "fma_float32", "ulp_distance"]
+
+_COMPARE = {"<": np.less, "<=": np.less_equal, ">": np.greater, ">=": np.greater_equal}
+assert set(_COMPARE) == set(COMPARISONS)
+
+
+def fma_float32(a, b, c) -> np.ndarray:
+    r"""$a b + c$ rounded once to float32, for float32 ``a``, ``b``, ``c``.
+
+    The product is exact in float64 (24 + 24 bits); the sum is rounded to float64 *to odd*
+    (Boldo & Melquiond, "Emulation of FMA and correctly rounded sums", IEEE TC 57(4), 2008):
+    the exact error of the float64 sum (Knuth's TwoSum) decides the last bit, and a value
+    rounded to odd with 53 bits rounds correctly to 24.
+    """
+    a, b, c = (np.asarray(v, dtype=np.float32).astype(np.float64) for v in (a, b, c))
+    with np.errstate(all="ignore"):
+        product = a * b
+        total = product + c
+        virtual = total - product
+        error = (product - (total - virtual)) + (c - virtual)
+        bits = total.view(np.int64)
+        inexact = (error != 0.0) & np.isfinite(total) & ((bits & 1) == 0)
+        toward = np.where(error > 0.0, np.inf, -np.inf)
+        odd = np.where(inexact, np.nextafter(total, toward), total)
+        return odd.astype(np.float32)
+
+
+def _apply(node: Node, operands: list, t: np.ndarray):
+    op = node.op
+    if op == "select":
+        a, b, if_true, if_false = operands
+        return np.where(_COMPARE[node.value](a, b), if_true, if_false).astype(np.float32)
+    if op == "gather":
+        table, index = operands
+        return table[np.asarray(index).astype(np.intp)]
+    if op == "clip":
+        y, low, high = operands
+        return np.clip(y, low, high)
+    if op == "fma":
+        return fma_float32(*operands)
+    return getattr(np, op)(*operands)
+
+
+def evaluate(graph: Graph, t, *, errors: dict | None = None) -> np.ndarray:
+    """The graph's output on the float32 array ``t``.
+
+    Parameters
+    ----------
+    graph
+        A traced graph (possibly with ``fma`` nodes).
+    t
+        Cosines; converted to a contiguous float32 array.
+    errors
+        Optional ``{node: function}``: after ``node`` is computed, its value ``v`` is moved
+        to ``v + function(v, operands)`` (a float64 array or scalar), rounded to float32.
+    """
+    t = np.ascontiguousarray(t, dtype=np.float32)
+    values: dict = {}
+    with np.errstate(all="ignore"):
+        for node in graph.nodes:
+            if node.op == "input":
+                value = t
+            elif node.op in ("constant", "table"):
+                value = node.value
+            else:
+                operands = [values[operand] for operand in node.inputs]
+                value = _apply(node, operands, t)
+                if errors and node in errors:
+                    moved = value.astype(np.float64) + errors[node](value, operands)
+                    value = np.where(np.isfinite(value), moved, value).astype(np.float32)
+                value = np.broadcast_to(np.asarray(value, dtype=np.float32), t.shape)
+            values[node] = value
+    return np.array(np.broadcast_to(values[graph.output], t.shape), dtype=np.float32)
+
+
+def envelope(
+    graph: Graph,
+    t,
+    error_of: Callable[[Node, np.ndarray, list], np.ndarray],
+    nodes=None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The smallest and largest output when each of ``nodes`` is off by up to its error.
+
+    ``error_of(node, value, operands)`` is the largest absolute error (float64, >= 0) that
+    the node's value may carry. Each node is moved by ``-error`` and ``+error`` in every
+    combination (``2**len(nodes)`` evaluations, at most 2**6); the lobe changes monotonically
+    with a small change of one value except at its rare turning points, so these corners
+    bound it, up to the last rounding.
+    """
+    if nodes is None:
+        nodes = [node for node in graph.nodes if node.op in _TRANSCENDENTAL]
+    nodes = list(nodes)
+    if len(nodes) > 6:
+        raise ValueError(f"{len(nodes)} uncertain nodes: at most 6 combinations are tried")
+    low = high = evaluate(graph, t)
+    for signs in itertools.product((-1.0, 1.0), repeat=len(nodes)):
+        errors = {
+            node: (lambda value, operands, node=node, sign=sign:
+                   sign * np.asarray(error_of(node, value, operands), dtype=np.float64))
+            for node, sign in zip(nodes, signs)
+        }
+        moved = evaluate(graph, t, errors=errors)
+        low = np.fmin(low, moved)
+        high = np.fmax(high, moved)
+    return low, high
+
+
+_TRANSCENDENTAL = ("arccos", "cos", "sin", "arctan", "exp", "exp2", "log", "log2", "power")
+
+
+def ulp_distance(a, b) -> np.ndarray:
+    """How many float32 numbers lie between ``a`` and ``b`` (0 where they are equal, -0.0 and
+    +0.0 included; NaN against NaN is 0, NaN against a number is 2**32)."""
+    a = np.ascontiguousarray(a, dtype=np.float32)
+    b = np.ascontiguousarray(b, dtype=np.float32)
+
+    def ordered(x):
+        bits = x.view(np.int32).astype(np.int64)
+        return np.where(bits < 0, -(bits & 0x7FFFFFFF), bits)
+
+    distance = np.abs(ordered(a) - ordered(b))
+    nan_a, nan_b = np.isnan(a), np.isnan(b)
+    distance = np.where(nan_a | nan_b, np.where(nan_a & nan_b, 0, 1 << 32), distance)
+    return distance
