@@ -52,9 +52,37 @@ def test_shared_mesh_scenes_render(name):
 
 def test_scene_names_list_the_generated_and_shared_scenes():
     names = scene_names()
-    assert names[:3] == list(GENERATED_SCENES)
+    assert names[: len(GENERATED_SCENES)] == list(GENERATED_SCENES)
+    assert {"teapot", "knot"} <= set(GENERATED_SCENES)
     for name in shared_mesh_names():
         assert name in names
+
+
+def test_shared_teapot_file_is_teapot_mesh():
+    if "teapot-mesh" not in shared_mesh_names():
+        pytest.skip(f"teapot.obj is not in the shared mesh folder {mesh_folder()} (absent here)")
+    assert shared_mesh_names()["teapot-mesh"].name == "teapot.obj"
+    # The file's teapot is cut into 10 x 10 quads per patch; the built-in one into 12 x 12.
+    assert load_scene("teapot-mesh").triangle_count == 6320
+    assert load_scene("teapot").triangle_count == 9120
+
+
+def test_view_direction_reframes_a_scene():
+    default = load_scene("teapot")
+    turned = load_scene("teapot", view_direction=(-1.0, 0.2, 0.3))
+    assert default.view_direction == pytest.approx((0.45, 0.45, 1.0))
+    np.testing.assert_allclose(
+        turned.view_direction, np.array([-1.0, 0.2, 0.3]) / np.sqrt(1.13)
+    )
+    eye = np.asarray(turned.framed_camera(4 / 3).eye) - np.asarray(
+        turned.framed_camera(4 / 3).target
+    )
+    np.testing.assert_allclose(eye / np.linalg.norm(eye), turned.view_direction, atol=1e-12)
+    first = render(default, "exact", 32, size=SMALL).linear
+    second = render(turned, "exact", 32, size=SMALL).linear
+    assert not np.array_equal(first, second)
+    with pytest.raises(ValueError, match="view direction"):
+        load_scene("teapot", view_direction=(0.0, 0.0, 0.0))
 
 
 PLANE_MATERIAL = Material(diffuse=(0.3, 0.2, 0.1), specular=(1.0, 1.0, 1.0), k_s=0.7)
@@ -151,9 +179,23 @@ def test_unknown_scene_lists_valid_names():
 def test_shared_scene_without_folder_names_the_folder(tmp_path, monkeypatch):
     missing = tmp_path / "no-meshes-here"
     monkeypatch.setenv("SPECSHADE_MESHES", str(missing))
-    with pytest.raises(ValueError, match="no-meshes-here"):
-        load_scene("teapot")
+    for name in SHARED_SCENES:
+        with pytest.raises(ValueError, match="no-meshes-here"):
+            load_scene(name)
     assert scene_names() == list(GENERATED_SCENES)
+    # The built-in scenes need no folder.
+    for name in GENERATED_SCENES:
+        assert load_scene(name).triangle_count > 0
+
+
+def test_a_shared_file_named_like_a_built_in_scene_gets_a_suffix(tmp_path, monkeypatch):
+    import trimesh
+
+    trimesh.creation.box().export(tmp_path / "knot.stl")
+    monkeypatch.setenv("SPECSHADE_MESHES", str(tmp_path))
+    assert "knot-mesh" in scene_names() and scene_names().count("knot") == 1
+    assert load_scene("knot-mesh").triangle_count == 12
+    assert load_scene("knot").triangle_count == 2 * 1024 * 64
 
 
 def test_mesh_folder_override_finds_meshes_by_name(tmp_path, monkeypatch):
@@ -255,9 +297,9 @@ def test_camera_looking_away_gives_the_background():
     )
 
 
-@pytest.mark.parametrize("name", ["teapot", "bunny"])
-def test_camera_inside_a_shared_mesh(name):
-    if name not in shared_mesh_names():
+@pytest.mark.parametrize("name", ["teapot", "knot", "bunny"])
+def test_camera_inside_a_mesh_scene(name):
+    if name not in GENERATED_SCENES and name not in shared_mesh_names():
         pytest.skip(f"{name} needs the shared mesh folder {mesh_folder()}, which is absent")
     scene = load_scene(name)
     low, high = scene.bounds
