@@ -124,9 +124,9 @@ def test_cli_bench_writes_json(tmp_path):
     data = json.loads(out.read_text())
     assert {r["method"] for r in data["kernels"]["methods"]} == set(specshade.method_names())
     assert "pow2-schlick" in result.output
-    assert {r["scene"] for r in data["frames"]["records"]} | {
-        s["scene"] for s in data["frames"]["skipped"]
-    } == {"teapot", "bunny"}
+    # The default scenes are built in: timed on any machine, none skipped.
+    assert {r["scene"] for r in data["frames"]["records"]} == {"teapot", "knot"}
+    assert data["frames"]["skipped"] == []
 
 
 def test_cli_bench_bad_size(capsys):
@@ -165,9 +165,9 @@ def test_frame_benchmark_with_gl():
 def test_full_run_times_frames_of_every_method():
     result = run_benchmark(size=64, repeats=1, frame_size=(16, 12))
     software = [r["method"] for r in result["frames"]["records"] if r["backend"] == "software"]
-    # The teapot and bunny frames, where the shared meshes are present, else skipped.
-    scenes = {r["scene"] for r in result["frames"]["records"]}
-    if scenes:
-        assert software == list(specshade.method_names()) * len(scenes)
-    else:
-        assert {s["scene"] for s in result["frames"]["skipped"]} == {"teapot", "bunny"}
+    # The teapot and knot frames: built-in scenes, so never skipped.
+    assert [r["scene"] for r in result["frames"]["records"] if r["backend"] == "software"] == [
+        scene for scene in ("teapot", "knot") for _ in specshade.method_names()
+    ]
+    assert software == list(specshade.method_names()) * 2
+    assert result["frames"]["skipped"] == []

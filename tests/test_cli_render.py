@@ -126,6 +126,92 @@ def test_compare_refuses_a_file_as_folder(tmp_path):
     assert existing.read_text() == "x"
 
 
+# ------------------------------------------------------------ --view, --crease-angle, --light
+
+
+def test_view_turns_the_camera(tmp_path):
+    default, turned = tmp_path / "default.png", tmp_path / "turned.png"
+    invoke("render", "--scene", "teapot", "--size", SIZE, "--out", default)
+    invoke("render", "--scene", "teapot", "--size", SIZE, "--view", "-1,0.2,0.3",
+           "--out", turned)
+    from specshade.render import load_scene
+
+    expected = render(load_scene("teapot", view_direction=(-1.0, 0.2, 0.3)), "pow2-schlick", 64,
+                      size=(64, 48)).srgb8
+    np.testing.assert_array_equal(np.asarray(Image.open(turned)), expected)
+    assert not np.array_equal(np.asarray(Image.open(default)), expected)
+
+
+def test_lights_replace_the_default_rig(tmp_path):
+    from specshade.render import Light
+
+    out = tmp_path / "lit.png"
+    invoke("render", "--scene", "torus", "--size", SIZE, "--light", "0,1,1", "--light",
+           "-1,0,0.5", "--out", out)
+    lights = [Light.directional((0.0, 1.0, 1.0)), Light.directional((-1.0, 0.0, 0.5))]
+    expected = render("torus", "pow2-schlick", 64, size=(64, 48), lights=lights).srgb8
+    np.testing.assert_array_equal(np.asarray(Image.open(out)), expected)
+    assert not np.array_equal(expected, render("torus", "pow2-schlick", 64, size=(64, 48)).srgb8)
+
+
+def test_crease_angle_reaches_files_without_normals(tmp_path):
+    import trimesh
+
+    from specshade.render import load_scene
+
+    cube = tmp_path / "cube.stl"
+    trimesh.creation.box().export(cube)  # an STL file carries no vertex normals
+    images = {}
+    for angle in ("0", "180"):
+        out = tmp_path / f"cube-{angle}.png"
+        invoke("render", "--scene", cube, "--size", SIZE, "--crease-angle", angle, "--out", out)
+        images[angle] = np.asarray(Image.open(out))
+        expected = render(load_scene(cube, crease_angle=float(angle)), "pow2-schlick", 64,
+                          size=(64, 48)).srgb8
+        np.testing.assert_array_equal(images[angle], expected)
+    # Sharp edges (0 degrees) against one averaged normal per corner (180 degrees).
+    assert not np.array_equal(images["0"], images["180"])
+
+
+def test_compare_takes_the_view_options(tmp_path):
+    from specshade.render import Light, load_scene
+
+    out = tmp_path / "cmp"
+    result = invoke("compare", "--scene", "teapot", "--methods", "schlick", "--size", SIZE,
+                    "--view", "0.2,0.3,1", "--light", "0,1,0.2", "--out", out, "--json")
+    scene = load_scene("teapot", view_direction=(0.2, 0.3, 1.0),
+                       lights=[Light.directional((0.0, 1.0, 0.2))])
+    library = compare(scene, ["schlick"], 64, tmp_path / "lib", size=(64, 48))
+    assert json.loads(result.output)["methods"] == json.loads(json.dumps(library["methods"]))
+
+
+@pytest.mark.parametrize("command", ["render", "compare"])
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["--view", "1,2"], "--view '1,2' is not three numbers"),
+        (["--view", "a,b,c"], "--view 'a,b,c' is not three numbers"),
+        (["--view", "nan,1,1"], "--view 'nan,1,1' is not three numbers"),
+        (["--view", "0,0,0"], "zero vector"),
+        (["--view", "0,2,0"], "parallel to the scene's up direction"),
+        (["--crease-angle", "-1"], "--crease-angle '-1' is outside [0, 180]"),
+        (["--crease-angle", "181"], "outside [0, 180]"),
+        (["--crease-angle", "nan"], "outside [0, 180]"),
+        (["--crease-angle", "sharp"], "--crease-angle 'sharp' is not a number"),
+        (["--light", "1,1"], "--light '1,1' is not three numbers"),
+        (["--light", "0,0,0"], "--light '0,0,0' is the zero vector"),
+    ],
+)
+def test_bad_view_options(tmp_path, command, args, needle):
+    out = tmp_path / ("x.png" if command == "render" else "c")
+    base = ["--scene", "teapot", "--size", SIZE, "--out", str(out)]
+    if command == "compare":
+        base += ["--methods", "exact"]
+    status, _, stderr = run_main(command, *base, *args)
+    assert needle in assert_one_line_error(status, stderr, expected_status=2)
+    assert not out.exists()
+
+
 def _require_gl():
     import os
 

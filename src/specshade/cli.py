@@ -63,7 +63,7 @@ def parse_option_value(text: str):
     """
     stripped = text.strip()
     if _INTEGER.fullmatch(stripped):
-        return int(stripped)
+        return _integer(stripped)
     lowered = stripped.lower()
     if lowered == "none":
         return None
@@ -97,6 +97,25 @@ def parse_options(pairs) -> dict:
     return options
 
 
+# Integers written with more digits than this are far outside every range specshade takes;
+# they are read as floats (``int()`` refuses more than 4300 digits, and a float overflows to
+# inf, which every range check refuses).
+_MAX_INTEGER_DIGITS = 30
+
+
+def _integer(text: str):
+    """``int(text)`` for an integer written as such; a float past :data:`_MAX_INTEGER_DIGITS`."""
+    return int(text) if len(text.lstrip("+-")) <= _MAX_INTEGER_DIGITS else float(text)
+
+
+def _abbreviated(text: str, limit: int = 24) -> str:
+    """``text`` as typed, shortened in the middle when it is long."""
+    text = text.strip()
+    if len(text) <= limit:
+        return repr(text)
+    return f"'{text[:10]}...{text[-6:]}' ({len(text)} characters)"
+
+
 def parse_exponent(text: str):
     """An exponent from the command line: an int where it is written as one, else a float.
 
@@ -107,15 +126,17 @@ def parse_exponent(text: str):
     """
     stripped = text.strip()
     if _INTEGER.fullmatch(stripped):
-        value = int(stripped)
+        value = _integer(stripped)
     else:
         try:
             value = float(stripped)
         except ValueError:
-            raise ArgumentError(f"n = {text!r} is not a number") from None
+            raise ArgumentError(f"n = {_abbreviated(text)} is not a number") from None
     try:
         validate_exponent(value)
     except ValueError as error:
+        if len(stripped) > _MAX_INTEGER_DIGITS or not math.isfinite(float(value)):
+            raise ArgumentError(f"--n {_abbreviated(text)}: {error}") from None
         raise ArgumentError(str(error)) from None
     return value
 
@@ -140,12 +161,10 @@ def parse_exponent_list(text: str) -> list:
                 raise ArgumentError(
                     f"bad range {item!r} in --n; a range is two integers A..B with A <= B"
                 )
-            start, end = int(start_text), int(end_text)
+            # Check both ends before expanding, so a huge range fails at once.
+            start, end = int(parse_exponent(ends[0])), int(parse_exponent(ends[1]))
             if start > end:
                 raise ArgumentError(f"bad range {item!r} in --n; its start exceeds its end")
-            # Check both ends before expanding, so a huge range fails at once.
-            parse_exponent(str(start))
-            parse_exponent(str(end))
             values.extend(range(start, end + 1))
         else:
             values.append(parse_exponent(item))
@@ -530,13 +549,100 @@ def parse_size(text: str) -> tuple[int, int]:
     return int(match.group(1)), int(match.group(2))
 
 
+def parse_direction(text: str, option: str) -> tuple[float, float, float]:
+    """A direction ``X,Y,Z``: three finite numbers, not all zero.
+
+    >>> parse_direction("0.2, 0.3, 1", "--view")
+    (0.2, 0.3, 1.0)
+    """
+    parts = text.split(",")
+    try:
+        values = tuple(float(part) for part in parts)
+    except ValueError:
+        values = ()
+    if len(values) != 3 or not all(math.isfinite(value) for value in values):
+        raise ArgumentError(f"{option} {text!r} is not three numbers X,Y,Z, e.g. 0.2,0.3,1")
+    if not any(values):
+        raise ArgumentError(f"{option} {text!r} is the zero vector: it has no direction")
+    return values
+
+
+def parse_crease_angle(text: str) -> float:
+    """Degrees in [0, 180].
+
+    >>> parse_crease_angle("45")
+    45.0
+    """
+    try:
+        value = float(text)
+    except ValueError:
+        raise ArgumentError(f"--crease-angle {text!r} is not a number of degrees") from None
+    if not 0.0 <= value <= 180.0:  # NaN fails too
+        raise ArgumentError(f"--crease-angle {text!r} is outside [0, 180] degrees")
+    return value
+
+
 _scene_option = click.option(
     "--scene",
     required=True,
     metavar="S",
-    help="A built-in scene (sphere, torus, spheres, teapot, bunny, suzanne, spot) or a mesh "
-    "file (OBJ, PLY, STL, GLB).",
+    help="A built-in scene (sphere, torus, spheres, teapot, knot), a model of the shared mesh "
+    "folder where present (bunny, suzanne, spot, teapot-mesh), or a mesh file (OBJ, PLY, STL, "
+    "GLB).",
 )
+_view_options = [
+    click.option("--view", "view_text", default=None, metavar="X,Y,Z",
+                 help="View direction, from the scene's centre towards the eye "
+                 "(default: the scene's own)."),
+    click.option("--crease-angle", "crease_text", default=None, metavar="DEGREES",
+                 help="For mesh files without normals: edges sharper than this stay sharp "
+                 "(0 to 180; 60 by default)."),
+    click.option("--light", "light_texts", multiple=True, metavar="X,Y,Z",
+                 help="A white directional light from this direction (repeatable); "
+                 "replaces the default lights."),
+]
+
+
+def _with_view_options(command):
+    for option in reversed(_view_options):
+        command = option(command)
+    return command
+
+
+def parse_view_options(view_text, crease_text, light_texts) -> dict:
+    """``load_scene`` keywords from ``--view``, ``--crease-angle`` and ``--light``."""
+    from .render import Light
+
+    keywords: dict = {}
+    if view_text is not None:
+        keywords["view_direction"] = parse_direction(view_text, "--view")
+    if crease_text is not None:
+        keywords["crease_angle"] = parse_crease_angle(crease_text)
+    if light_texts:
+        keywords["lights"] = [
+            Light.directional(parse_direction(text, "--light")) for text in light_texts
+        ]
+    return keywords
+
+
+def load_cli_scene(scene_text: str, keywords: dict):
+    """The scene of ``--scene`` with the view options applied."""
+    import numpy as np
+
+    from .render import load_scene
+
+    scene = load_scene(scene_text, **keywords)
+    view = keywords.get("view_direction")
+    if view is not None and scene.camera is None:
+        view, up = np.asarray(view, dtype=float), np.asarray(scene.up, dtype=float)
+        if np.linalg.norm(np.cross(view / np.linalg.norm(view), up)) < 1e-9:
+            raise ArgumentError(
+                f"--view {','.join(f'{v:g}' for v in view)} is parallel to the scene's up "
+                f"direction {tuple(float(u) for u in up)}: the picture would have no up"
+            )
+    return scene
+
+
 _shading_options = [
     click.option("--shading", type=click.Choice(["phong", "gouraud", "flat"]), default="phong",
                  show_default=True, help="Per-pixel normals (phong), per-vertex colour, or flat."),
@@ -562,17 +668,19 @@ def _with_shading_options(command):
 @click.option("--out", "out_path", required=True,
               type=click.Path(dir_okay=False, path_type=Path), help="The PNG file to write.")
 @_with_shading_options
+@_with_view_options
 @click.option("--cull", is_flag=True, help="Cull back faces.")
 @click.option("--backend", type=click.Choice(["software", "gl"]), default="software",
               show_default=True, help="specshade's rasterizer or OpenGL (EGL, no display).")
 @_option_option
 def render_command(scene, method_name, n_text, size_text, out_path, shading, lobe, normalize,
-                   cull, backend, option_pairs) -> None:
+                   view_text, crease_text, light_texts, cull, backend, option_pairs) -> None:
     """Render a scene with one lobe method and write a PNG."""
     record = _method(method_name)
     n = parse_exponent(n_text)
     size = parse_size(size_text)
     options = parse_options(option_pairs)
+    scene_keywords = parse_view_options(view_text, crease_text, light_texts)
     check_method_arguments(record, n, options)
     from .lobes import prepare
     from .render import render, validate_size
@@ -580,6 +688,7 @@ def render_command(scene, method_name, n_text, size_text, out_path, shading, lob
     validate_size(size)
     prepare(record.name, n, **options)  # the options' values, before the scene is loaded
     check_writable_file(out_path)
+    scene = load_cli_scene(scene, scene_keywords)
     result = render(scene, record.name, n, size=size, shading=shading, lobe=lobe,
                     normalize=normalize, cull_back_faces=cull, backend=backend, **options)
     written = result.save_png(out_path)
@@ -595,19 +704,22 @@ def render_command(scene, method_name, n_text, size_text, out_path, shading, lob
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False, path_type=Path),
               help="Folder for contact_sheet.png and metrics.json.")
 @_with_shading_options
+@_with_view_options
 @click.option("--save-images", is_flag=True, help="Also write each method's image.")
 @_json_option
 def compare_command(scene, methods_text, n_text, size_text, out_dir, shading, lobe, normalize,
-                    save_images, as_json) -> None:
+                    view_text, crease_text, light_texts, save_images, as_json) -> None:
     """Compare methods as pictures: each image beside its difference from exact."""
     from .render import compare
 
     records = parse_method_list(methods_text)
     n = parse_exponent(n_text)
     size = parse_size(size_text)
+    scene_keywords = parse_view_options(view_text, crease_text, light_texts)
     for record in records:
         check_method_arguments(record, n, {})
     check_writable_directory(out_dir)
+    scene = load_cli_scene(scene, scene_keywords)
     report = compare(scene, [record.name for record in records], n, out_dir, size=size,
                      shading=shading, lobe=lobe, normalize=normalize, save_images=save_images)
     if as_json:
@@ -699,7 +811,7 @@ def glsl_command(method_name, n_text, uniform, precision, one_minus_t, arccos, o
     help="Number of values per kernel run (overrides --quick's size), for quick checks.",
 )
 @click.option("--frames/--no-frames", default=True, show_default=True,
-              help="Also time whole frames of the renderer (teapot and bunny).")
+              help="Also time whole frames of the renderer (teapot and knot).")
 @click.option("--frame-size", "frame_size_text", default="1920x1080", show_default=True,
               metavar="WxH", help="Frame size of the frame benchmark.")
 def bench_command(quick: bool, json_path: Path | None, size: int | None, frames: bool,
@@ -707,8 +819,14 @@ def bench_command(quick: bool, json_path: Path | None, size: int | None, frames:
     """Time every method's numpy and compiled paths beside numpy.power and the copy floor,
     and whole frames of the renderer."""
     from .bench import run_benchmark, write_json
+    from .render import validate_size
 
+    # Every argument is checked before the first kernel is timed.
     frame_size = parse_size(frame_size_text)
+    try:
+        validate_size(frame_size)
+    except ValueError as error:
+        raise ArgumentError(f"--frame-size {frame_size_text!r}: {error}") from None
     if json_path is not None:
         check_writable_file(json_path)
     with _progress() as progress:
@@ -764,13 +882,15 @@ def _bench_table(kernels: dict) -> Table:
         "logical cores"
     )
     table.add_column("method", no_wrap=True, min_width=14)
-    for column in ("n", "numpy", "compiled", "x numpy.power", "of copy floor", "max rel. error"):
+    columns = ("n", "numpy", "compiled", "x numpy.power", "of copy floor", "max rel. error",
+               "specular / kernel", "out= / kernel")
+    for column in columns:
         table.add_column(column, justify="right")
     for n, baseline in kernels["baselines"].items():
         for name, key in (("numpy.power", "numpy_power"), ("compiled pow", "compiled_pow"),
                           ("compiled copy", "copy")):
             table.add_row(f"[dim]{name}[/dim]", n, "", f"{baseline[key]['mvalues_per_s']:.0f}",
-                          "", "", "")
+                          *[""] * (len(columns) - 3))
     for record in kernels["methods"]:
         table.add_row(
             record["method"],
@@ -780,7 +900,14 @@ def _bench_table(kernels: dict) -> Table:
             f"{record['compiled_vs_numpy_power']:.1f}",
             f"{100 * record['compiled_vs_copy_floor']:.0f} %",
             _percent(record["max_rel_error"]),
+            f"{record['public_vs_kernel']:.2f}",
+            f"{record['public_out_vs_kernel']:.2f}",
         )
+    table.caption = (
+        "specular / kernel: specular(t, n, method, backend='numba') over the bare kernel "
+        "writing into a new array; out= / kernel: specular(..., out=buffer) over the kernel "
+        "writing into a given one (throughput ratios, 1 = no overhead)"
+    )
     return table
 
 

@@ -4,13 +4,17 @@ Each scene is loaded once; each frame is a full :func:`specshade.render.render` 
 stage, rasterization, per-pixel shading with the lobe inside the compiled loop) into a float
 linear image, timed after a warm-up frame that also compiles the kernels. sRGB encoding and
 PNG writing are outside the numbers.
+
+The default scenes are built in, so the benchmark runs anywhere: the ``teapot`` (9120
+triangles, many pixels per triangle) and the ``knot`` (131072 triangles, a few pixels per
+triangle at 1920x1080), which load the rasterizer's set-up and its shading differently.
 """
 
 from __future__ import annotations
 
 from .kernels import time_call
 
-DEFAULT_SCENES = ("teapot", "bunny")
+DEFAULT_SCENES = ("teapot", "knot")
 DEFAULT_METHODS = ("exact", "pow2-schlick")
 DEFAULT_FRAME_SIZE = (1920, 1080)
 
@@ -34,7 +38,8 @@ def frame_benchmark(
     ``draw_median`` ends at ``glFinish`` instead. Software records gain
     ``software_vs_gl``: the software frame time over the GL one (below 1: faster than the
     driver). ``gl`` says which driver ran, or why none did. Scenes that cannot be loaded here
-    (the shared meshes' folder is absent) are listed in ``skipped`` with the reason.
+    (a shared mesh whose folder is absent, a missing file) are listed in ``skipped`` with the
+    reason.
     """
     from ..render import load_scene, render, validate_size
 
