@@ -13,6 +13,7 @@ from specshade.analysis.report_extras import (
     renderer_section,
 )
 from specshade.render import compare
+from specshade.render.scene import GENERATED_SCENES
 
 
 def test_default_sections():
@@ -56,3 +57,18 @@ def test_benchmark_section_title(tmp_path, quick):
         ReportContext(out_dir=tmp_path)
     )
     assert section.title == "Benchmark (quick)"
+
+
+def test_default_scenes_are_built_in(tmp_path, monkeypatch):
+    from specshade.analysis.report_extras import COMPARISON_SCENES
+    from specshade.bench.frames import DEFAULT_SCENES
+
+    assert set(COMPARISON_SCENES) <= set(GENERATED_SCENES)
+    assert set(DEFAULT_SCENES) <= set(GENERATED_SCENES)
+    # Without the shared mesh folder (a user's machine) the teapot is still rendered.
+    monkeypatch.setenv("SPECSHADE_MESHES", str(tmp_path / "absent"))
+    section = renderer_section(scenes=("teapot",), size=(40, 30), n=16).build(
+        ReportContext(out_dir=tmp_path / "report")
+    )
+    assert "Not rendered here" not in section.body
+    assert (tmp_path / "report" / "renders" / "teapot" / "contact_sheet.png").stat().st_size > 0

@@ -12,6 +12,7 @@ from pathlib import Path
 from ..lobes import method_names
 from .report import ReportContext, Section, SectionBuilder
 
+# Built-in scenes only: the report needs no file from outside the package.
 COMPARISON_SCENES = ("teapot", "spheres")
 COMPARISON_SIZE = (480, 360)
 # A row of five spheres wants a wide frame.
