@@ -354,3 +354,145 @@ def test_json_is_plain_and_has_no_nan(tmp_path):
     path = write_json(tmp_path / "v.json", value)
     assert json.loads(path.read_text()) == expected
     assert "NaN" not in path.read_text() and "Infinity" not in path.read_text()
+
+
+# --------------------------------------------------------------------------- every output
+
+
+def all_modes(folder: Path) -> dict[str, int]:
+    """The mode of every file and folder under ``folder`` (``folder`` included as ``.``)."""
+    return {
+        str(path.relative_to(folder)): file_mode(path)
+        for path in [folder, *sorted(folder.rglob("*"))]
+    }
+
+
+def assert_umask_modes(folder: Path, umask: int) -> None:
+    modes = all_modes(folder)
+    assert len(modes) > 1
+    for name, mode in modes.items():
+        expected = 0o777 & ~umask if (folder / name).is_dir() else 0o666 & ~umask
+        assert mode == expected, f"{name}: {mode:o}, not {expected:o} under umask {umask:03o}"
+
+
+def test_every_library_output_follows_the_umask(tmp_path, umask):
+    from matplotlib.figure import Figure
+
+    from specshade.analysis.claims import write_claims_json
+    from specshade.analysis.figures import save_figure
+    from specshade.bench import write_json as write_bench_json
+    from specshade.fitting.tables import write_tables
+    from specshade.render import compare, render
+
+    out = tmp_path / "out"
+    render("sphere", "exact", 8, size=(8, 6)).save_png(out / "render" / "sphere.png")
+    compare("sphere", ["schlick"], 8, out / "compare", size=(8, 8), save_images=True)
+    figure = Figure(figsize=(1, 1))
+    figure.add_subplot().plot([0, 1], [1, 0])
+    save_figure(figure, out / "figures" / "figure.png")
+    write_claims_json(out / "claims" / "claims.json", [{"id": "C1", "value": np.float64(1)}])
+    write_tables({"n": [1, 2]}, out / "tables" / "tables.json")
+    write_bench_json({"kernels": {"size": np.int64(4)}}, out / "bench" / "bench.json")
+    assert {p.name for p in (out / "compare").iterdir()} == {
+        "contact_sheet.png", "metrics.json", "schlick.png"
+    }
+    assert_umask_modes(out, umask)
+
+
+def test_the_report_files_follow_the_umask(tmp_path, umask, monkeypatch):
+    """The report's own writers (page, data files, figures) on cheap sections."""
+    from matplotlib.figure import Figure
+
+    import specshade.analysis.report as report
+    from specshade.analysis.figures import save_figure
+
+    def build_small(context):
+        figure = Figure(figsize=(1, 1))
+        figure.add_subplot().plot([0, 1], [0, 1])
+        save_figure(figure, context.out_dir / "small.png")
+        context.write_json("small.json", {"x": np.arange(2)})
+        context.advance("small")
+        return report.Section("small", "Small", '<img src="small.png">')
+
+    monkeypatch.setattr(report, "STANDARD_SECTIONS", (report.SectionBuilder("small", 1,
+                                                                             build_small),))
+    index = report.write_report(tmp_path / "report")
+    assert {p.name for p in index.parent.iterdir()} == {"index.html", "small.png", "small.json"}
+    assert_umask_modes(tmp_path / "report", umask)
+
+
+def test_every_command_output_follows_the_umask(tmp_path, umask):
+    from test_cli import run_main
+
+    commands = [
+        ["render", "--scene", "sphere", "--size", "8x6", "--out", tmp_path / "r" / "s.png"],
+        ["compare", "--scene", "sphere", "--methods", "exact", "--size", "8x8", "--out",
+         tmp_path / "c", "--save-images"],
+        ["glsl", "--method", "lut", "--n", "8", "--out", tmp_path / "g" / "lut.glsl"],
+        ["tables", "--n-max", "1", "--out", tmp_path / "t" / "tables.json"],
+    ]
+    for argv in commands:
+        status, _, stderr = run_main(*argv)
+        assert status == 0, (argv, stderr)
+    assert sorted(str(p.relative_to(tmp_path)) for p in tmp_path.rglob("*.*")) == [
+        "c/contact_sheet.png", "c/exact.png", "c/metrics.json", "g/lut.glsl",
+        "g/lut.spec_lobe_table.npy", "r/s.png", "t/tables.json",
+    ]
+    for child in tmp_path.iterdir():  # tmp_path itself is made by pytest
+        assert_umask_modes(child, umask)
+
+
+# A process that writes one file of each writer again and again, from the moment a start file
+# appears, so that two of them overlap.
+CONCURRENT_WRITER = """
+import pathlib, sys, time
+import numpy as np
+from matplotlib.figure import Figure
+from specshade.analysis.claims import write_claims_json
+from specshade.analysis.figures import save_figure
+from specshade.bench import write_json
+from specshade.fitting.tables import write_tables
+from specshade.render.image import save_png
+
+out, start, me = pathlib.Path(sys.argv[1]), pathlib.Path(sys.argv[2]), int(sys.argv[3])
+figure = Figure(figsize=(2, 2))
+figure.add_subplot().plot([0, 1], [0, me])
+deadline = time.monotonic() + 120
+while not start.exists() and time.monotonic() < deadline:
+    time.sleep(0.005)
+for i in range(15):
+    save_figure(figure, out / "figure.png")
+    write_claims_json(out / "claims.json", [{"id": "C1", "writer": me}])
+    write_tables({"n": [me]}, out / "tables.json")
+    write_json({"writer": me}, out / "bench.json")
+    save_png(np.full((64, 64, 3), me, np.uint8), out / "image.png")
+"""
+
+
+def test_two_processes_writing_the_same_folder_both_succeed(tmp_path):
+    import subprocess
+    import sys
+    import time
+
+    out, start = tmp_path / "out", tmp_path / "start"
+    processes = [
+        subprocess.Popen([sys.executable, "-c", CONCURRENT_WRITER, str(out), str(start), str(me)],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        for me in (1, 2)
+    ]
+    time.sleep(0.5)
+    start.touch()
+    results = [process.communicate(timeout=300) for process in processes]
+    for process, (_, stderr) in zip(processes, results):
+        assert process.returncode == 0, stderr
+    assert sorted(p.name for p in out.iterdir()) == [
+        "bench.json", "claims.json", "figure.png", "image.png", "tables.json"
+    ]
+    # Each file is one writer's whole file.
+    assert json.loads((out / "bench.json").read_text())["writer"] in (1, 2)
+    assert json.loads((out / "claims.json").read_text())[0]["writer"] in (1, 2)
+    assert json.loads((out / "tables.json").read_text())["n"][0] in (1, 2)
+    from PIL import Image
+
+    assert np.asarray(Image.open(out / "image.png"))[0, 0, 0] in (1, 2)
+    Image.open(out / "figure.png").verify()
