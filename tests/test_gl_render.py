@@ -19,10 +19,10 @@ and the same lobe formula; what differs is expected to be small and local:
   (n = 64 to 256 over a few pixels) turns that into a steep slope.
 
 So: at least 99.9 % of the pixels within 2/255 in 8-bit sRGB (measured at 160 x 120 on
-llvmpipe: 100 % for sphere, torus, spheres, bunny and spot, 99.995 % for teapot (1 pixel)
-and 99.990 % for suzanne (2 pixels), all within 1/255 elsewhere), a mean difference in sRGB
-under $2 \cdot 10^{-4}$ (measured at most $3 \cdot 10^{-5}$), and the same covered pixels
-to within 0.1 % (measured: identical).
+llvmpipe: 100 % for sphere, torus, spheres, bunny and spot, 99.995 % for teapot, knot and
+teapot-mesh (1 pixel each) and 99.990 % for suzanne (2 pixels), within 1/255 elsewhere but
+for one more teapot pixel), a mean difference in sRGB under $2 \cdot 10^{-4}$ (measured at
+most $3 \cdot 10^{-5}$), and the same covered pixels to within 0.1 % (measured: identical).
 """
 
 from __future__ import annotations
@@ -107,8 +107,6 @@ def test_normalization_matches_the_software_renderer():
 
 
 def test_culling_matches_the_software_renderer():
-    if "teapot" not in shared_mesh_names():
-        pytest.skip("teapot needs the shared mesh folder, which is absent here")
     software, image = assert_matches_software("teapot", "exact", 64, cull_back_faces=True)
     assert image.info["cull_back_faces"] is True
 
