@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import numbers
 import time
 import weakref
@@ -162,16 +163,32 @@ def _light_arrays(lights) -> tuple:
     return kinds, vectors, strengths
 
 
-def material_exponents(materials, n) -> list[float]:
-    """Each material's exponent: its own, else ``n``."""
+def material_exponents(materials, n, method: str | None = None) -> list[float]:
+    """Each material's exponent: its own, else ``n``.
+
+    With ``method``, a material's own exponent (an MTL ``Ns``, a glTF roughness) outside the
+    method's range raises a ``ValueError`` naming the material, its exponent and the range.
+    """
     from .._validation import validate_exponent
 
     default = None if n is None else validate_exponent(n)
+    low, high = -math.inf, math.inf
+    if method is not None:
+        from ..lobes import get_method
+
+        record = get_method(method)
+        low, high = record.n_range
     exponents = []
     for material in materials:
         exponent = material.exponent if material.exponent is not None else default
         if exponent is None:
             raise ValueError(f"material {material.name!r} has no exponent of its own: give n")
+        if material.exponent is not None and not low <= exponent <= high:
+            raise ValueError(
+                f"material {material.name!r} has its own exponent n = {exponent:g} (from an "
+                f"MTL Ns, a glTF roughness or the scene), outside the range "
+                f"[{low:g}, {high:g}] of method {record.name!r}"
+            )
         exponents.append(float(exponent))
     return exponents
 
@@ -264,7 +281,7 @@ def render(
 
     method = canonical_name(method)
     geometry = scene_geometry(scene)
-    exponents = material_exponents(geometry.materials, n)
+    exponents = material_exponents(geometry.materials, n, method)
     prepared = [prepare(method, exponent, **options) for exponent in exponents]
     lobe_function, constants, literals = stack_lobe_constants(prepared)
     shade_pixels, shade_points = kernels_for(lobe_function, len(constants), literals)
