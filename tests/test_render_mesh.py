@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from specshade.render import load_mesh_file, load_scene, make_mesh, render, smooth_normals
-from specshade.render.scene import mesh_folder, shared_mesh_names
+from specshade.render.scene import mesh_folder
 
 CUBE_POSITIONS = np.array(
     [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]],
@@ -253,7 +253,7 @@ def test_non_finite_normals_raise():
     [
         ("nan.obj", "v 0 0 0\nv 1 0 0\nv nan 1 0\nf 1 2 3\n", "NaN or infinite"),
         ("inf.obj", "v 0 0 0\nv 1 0 0\nv inf 1 0\nf 1 2 3\n", "NaN or infinite"),
-        ("range.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n", "vertex that does not exist"),
+        ("range.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n", "face index 9 is out of range"),
         ("points.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n", "holds no triangles"),
         ("flat.obj", "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n", "no triangle of nonzero area"),
         ("empty.obj", "", "is empty"),
@@ -282,12 +282,10 @@ def test_missing_and_unreadable_paths_raise(tmp_path):
 
 
 @pytest.mark.skipif(
-    not shared_mesh_names(), reason=f"the shared mesh folder {mesh_folder()} is absent"
+    not (mesh_folder() / "teapot.obj").is_file(), reason=f"teapot.obj is not in {mesh_folder()}"
 )
 def test_teapot_is_welded_before_its_normals_are_computed():
-    if "teapot" not in shared_mesh_names():
-        pytest.skip(f"teapot.obj is not in {mesh_folder()}")
-    (teapot,) = load_scene("teapot").meshes
+    (teapot,) = load_mesh_file(mesh_folder() / "teapot.obj")
     # 3644 vertices in the file, 3241 distinct positions; creases split only a few.
     unique_positions = len(np.unique(teapot.positions, axis=0))
     assert unique_positions <= 3241

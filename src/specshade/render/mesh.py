@@ -16,6 +16,13 @@ the weighted mean of the normals of the triangles around its vertex whose normal
 within ``crease_angle`` of its own. Edges sharper than the crease angle so stay sharp, and
 the vertex is split there.
 
+Welding is local: two positions are one vertex when they are equal, or closer than
+``weld_tolerance`` times the shortest edge at either of them, so a part far away or much
+larger than the rest changes nothing about how the rest is welded. After welding, the
+winding of each edge-connected part is made consistent (each part keeps the orientation most
+of its triangles had): a triangle wound the other way round would otherwise face away from
+its neighbours, count as a crease and show as a faceted patch.
+
 Weights are the corner angles (``weighting="angle"``, :cite:`Thurmer1998`: the result does
 not depend on how a surface is cut into triangles) or the triangle areas
 (``weighting="area"``).
@@ -28,8 +35,12 @@ Journal of Graphics Tools 3(1), 1998, pp. 43-46.
 
 from __future__ import annotations
 
+import codecs
+import io
 import math
 import os
+import re
+import stat
 from dataclasses import dataclass, replace
 from functools import cached_property
 from pathlib import Path
@@ -42,10 +53,13 @@ from .parallel import run_in_parallel
 NORMAL_SOURCES = ("auto", "file", "compute")
 WEIGHTINGS = ("angle", "area")
 DEFAULT_CREASE_ANGLE = 60.0
-# Positions closer than this fraction of the bounding-box diagonal are one vertex when welding.
-DEFAULT_WELD_TOLERANCE = 1e-7
+# Positions closer than this fraction of the shortest edge at either of them are one vertex.
+DEFAULT_WELD_TOLERANCE = 1e-4
 MAX_COORDINATE = 1e150
 MESH_EXTENSIONS = (".obj", ".ply", ".stl", ".glb", ".gltf", ".off")
+FORMAT_NAMES = {
+    "obj": "OBJ", "ply": "PLY", "stl": "STL", "glb": "GLB", "gltf": "glTF", "off": "OFF"
+}
 
 
 @dataclass(frozen=True)
@@ -116,8 +130,13 @@ def make_mesh(
     weighting
         ``"angle"`` or ``"area"``: the weight of each triangle's normal in a vertex normal.
     weld_tolerance
-        Positions closer than this fraction of the bounding-box diagonal are welded before
-        smooth normals are computed.
+        In [0, 1): before smooth normals are computed, positions closer than this fraction
+        of the shortest edge at either of them are welded (equal positions always are).
+
+    Returns
+    -------
+    Mesh
+        Its arrays are read-only copies: the caller's arrays are never modified nor shared.
 
     Raises
     ------
@@ -128,10 +147,14 @@ def make_mesh(
     positions = _as_positions(positions, name)
     triangles = _as_triangles(triangles, len(positions), name)
     crease_angle = _check_angle(crease_angle)
+    weld_tolerance = _check_weld_tolerance(weld_tolerance)
     if weighting not in WEIGHTINGS:
         raise ValueError(f"weighting = {weighting!r} must be one of {', '.join(WEIGHTINGS)}")
     if normals is not None:
-        normals = np.asarray(normals, dtype=np.float64)
+        try:
+            normals = np.array(normals, dtype=np.float64)  # a copy: the caller's stays as it is
+        except (TypeError, ValueError) as error:
+            raise ValueError(f"mesh {name!r}: normals are not numbers: {error}") from None
         if normals.shape != positions.shape:
             raise ValueError(
                 f"mesh {name!r}: normals have shape {normals.shape}, positions {positions.shape}"
@@ -158,7 +181,7 @@ def make_mesh(
 
 def _as_positions(positions, name: str) -> np.ndarray:
     try:
-        positions = np.asarray(positions, dtype=np.float64)
+        positions = np.array(positions, dtype=np.float64)  # a copy: the caller's stays as it is
     except (TypeError, ValueError) as error:
         raise ValueError(f"mesh {name!r}: positions are not numbers: {error}") from None
     if positions.ndim != 2 or positions.shape[1] != 3:
@@ -167,9 +190,10 @@ def _as_positions(positions, name: str) -> np.ndarray:
         raise ValueError(f"mesh {name!r} is empty: it has {len(positions)} vertices")
     bad = ~np.all(np.isfinite(positions), axis=1)
     if bad.any():
+        count = int(bad.sum())
         raise ValueError(
-            f"mesh {name!r}: {int(bad.sum())} vertices have NaN or infinite coordinates "
-            f"(first at index {int(np.argmax(bad))})"
+            f"mesh {name!r}: {count} {'vertex has' if count == 1 else 'vertices have'} NaN or "
+            f"infinite coordinates (first at index {int(np.argmax(bad))})"
         )
     largest = float(np.max(np.abs(positions)))
     if largest > MAX_COORDINATE:
@@ -184,7 +208,7 @@ def _as_positions(positions, name: str) -> np.ndarray:
 def _as_triangles(triangles, vertex_count: int, name: str) -> np.ndarray:
     if isinstance(triangles, (list, tuple)) and triangles and not _is_rectangular(triangles):
         triangles = fan_triangulate(triangles)
-    array = np.asarray(triangles)
+    array = np.array(triangles)  # a copy: the caller's stays as it is
     if array.size == 0:
         raise ValueError(f"mesh {name!r} is empty: it has no faces")
     if array.ndim != 2 or array.shape[1] < 3:
@@ -192,15 +216,16 @@ def _as_triangles(triangles, vertex_count: int, name: str) -> np.ndarray:
     if array.dtype.kind not in "iu":
         if array.dtype.kind != "f" or not np.all(np.isfinite(array)) or np.any(array % 1):
             raise ValueError(f"mesh {name!r}: face indices must be integers")
-    array = array.astype(np.int64)
-    if array.shape[1] > 3:
-        array = fan_triangulate(array)
+    # Checked before the cast, which would wrap a huge index (uint64, float) into range.
     low, high = int(array.min()), int(array.max())
     if low < 0 or high >= vertex_count:
         raise ValueError(
             f"mesh {name!r}: face indices must lie in [0, {vertex_count - 1}], "
             f"found {low if low < 0 else high}"
         )
+    array = array.astype(np.int64)
+    if array.shape[1] > 3:
+        array = fan_triangulate(array)
     return np.ascontiguousarray(array)
 
 
@@ -225,6 +250,17 @@ def fan_triangulate(polygons) -> np.ndarray:
             (polygon[0], polygon[i], polygon[i + 1]) for i in range(1, len(polygon) - 1)
         )
     return np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
+
+
+def _check_weld_tolerance(weld_tolerance) -> float:
+    try:
+        value = float(weld_tolerance)
+    except (TypeError, ValueError):
+        raise ValueError(f"weld_tolerance = {weld_tolerance!r} must be a number") from None
+    if not (0.0 <= value < 1.0):
+        # From 1 up, the two ends of an edge could be welded into one vertex.
+        raise ValueError(f"weld_tolerance = {weld_tolerance!r} must be in [0, 1)")
+    return value
 
 
 def _check_angle(crease_angle) -> float:
@@ -284,17 +320,159 @@ def _referenced_only(positions, triangles, normals):
     return positions[used].copy(), remap[triangles], normals[used].copy()
 
 
-def weld(positions: np.ndarray, tolerance: float = DEFAULT_WELD_TOLERANCE):
+def weld(positions: np.ndarray, tolerance: float = DEFAULT_WELD_TOLERANCE, triangles=None):
     """Merge vertices at the same position: return ``(unique_positions, index_of_each)``.
 
-    Positions are compared after rounding to a grid of ``tolerance`` times the bounding-box
-    diagonal (exact duplicates, the usual case, always merge).
+    Equal positions always merge. Given ``triangles``, two positions also merge when they are
+    at most ``tolerance`` times the shortest edge at either of them apart: the tolerance
+    follows the local size of the surface, never the extent of the whole mesh, so a part far
+    away or much larger than the rest changes nothing about how the rest is welded.
+    Unique positions come in lexicographic order; a merged group takes its first member's.
+
+    Examples
+    --------
+    >>> positions = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1e-6, 0, 0], [0, -1, 0.0]])
+    >>> unique, index = weld(positions, 1e-4, np.array([[0, 1, 2], [3, 4, 1]]))
+    >>> len(unique), index.tolist()
+    (4, [1, 3, 2, 1, 0])
     """
-    diagonal = float(np.linalg.norm(positions.max(axis=0) - positions.min(axis=0)))
-    step = tolerance * diagonal if diagonal > 0.0 else 1.0
-    keys = np.round(positions / step) if step > 0.0 else positions
-    _, first, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
-    return positions[first], inverse.reshape(-1)
+    positions = np.asarray(positions, dtype=np.float64)
+    unique, inverse = np.unique(positions, axis=0, return_inverse=True)
+    inverse = inverse.reshape(-1)
+    if triangles is None or tolerance <= 0.0 or len(unique) < 2:
+        return unique, inverse
+    triangles = inverse[np.asarray(triangles, dtype=np.int64)]
+    radius = tolerance * _shortest_edges(unique, triangles)
+    pairs = _pairs_within(unique, radius)
+    if len(pairs) == 0:
+        return unique, inverse
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    count = len(unique)
+    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(count, count))
+    _, group = connected_components(graph, directed=False)
+    first = np.full(group.max() + 1, count, dtype=np.int64)
+    np.minimum.at(first, group, np.arange(count))
+    # Groups in the order of their first members, which keeps the lexicographic order.
+    rank = np.empty(len(first), dtype=np.int64)
+    rank[np.argsort(first)] = np.arange(len(first))
+    return unique[np.sort(first)], rank[group][inverse]
+
+
+def _shortest_edges(positions: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """The length of the shortest edge of nonzero length at each vertex, 0 where it has none."""
+    shortest = np.full(len(positions), np.inf)
+    for corner in range(3):
+        start, end = triangles[:, corner], triangles[:, (corner + 1) % 3]
+        length = np.linalg.norm(positions[end] - positions[start], axis=1)
+        length = np.where(length > 0.0, length, np.inf)
+        np.minimum.at(shortest, start, length)
+        np.minimum.at(shortest, end, length)
+    shortest[np.isinf(shortest)] = 0.0
+    return shortest
+
+
+def _pairs_within(positions: np.ndarray, radius: np.ndarray) -> np.ndarray:
+    """``(P, 2)`` pairs ``i < j`` of vertices at most ``min(radius[i], radius[j])`` apart."""
+    from scipy.spatial import cKDTree
+
+    tree = cKDTree(positions)
+    # Most vertices have no other within their radius: find those that do first.
+    distance, _ = tree.query(positions, k=2)
+    near = np.flatnonzero((distance[:, 1] <= radius) & (radius > 0.0))
+    if len(near) == 0:
+        return np.zeros((0, 2), dtype=np.int64)
+    found = tree.query_ball_point(positions[near], radius[near], return_sorted=False)
+    first = np.repeat(near, [len(neighbours) for neighbours in found])
+    second = np.fromiter(
+        (j for neighbours in found for j in neighbours), dtype=np.int64, count=len(first)
+    )
+    apart = np.linalg.norm(positions[first] - positions[second], axis=1)
+    keep = (first < second) & (apart <= np.minimum(radius[first], radius[second]))
+    return np.stack([first[keep], second[keep]], axis=1)
+
+
+def consistent_winding(triangles: np.ndarray):
+    """Reverse triangles so that each edge-connected part is wound one way.
+
+    Two triangles sharing an edge (an edge of exactly two triangles) are wound alike when
+    they run along it in opposite directions. Each part keeps the orientation that most of its
+    triangles had, so a part wound consistently is left as it is. Returns
+    ``(triangles, reversed_count)``.
+
+    Notes
+    -----
+    ``trimesh.repair.fix_winding`` walks the same graph pair by pair in Python (seconds for
+    the Stanford bunny) and keeps the first triangle's orientation, not the majority's.
+
+    Examples
+    --------
+    >>> fixed, count = consistent_winding(np.array([[0, 1, 2], [2, 1, 3], [3, 1, 4], [5, 4, 3]]))
+    >>> fixed.tolist(), count
+    ([[0, 1, 2], [2, 1, 3], [3, 1, 4], [3, 4, 5]], 1)
+    """
+    triangles = np.asarray(triangles, dtype=np.int64)
+    face_count = len(triangles)
+    if face_count < 2:
+        return triangles.copy(), 0
+    start = triangles.reshape(-1)
+    end = triangles[:, [1, 2, 0]].reshape(-1)
+    low, high = np.minimum(start, end), np.maximum(start, end)
+    order = np.lexsort((high, low))
+    low, high = low[order], high[order]
+    new_edge = np.ones(len(order), dtype=bool)
+    new_edge[1:] = (low[1:] != low[:-1]) | (high[1:] != high[:-1])
+    edge_start = np.flatnonzero(new_edge)
+    uses = np.diff(np.append(edge_start, len(order)))
+    # Manifold edges only: where three or more triangles meet, no winding is the right one.
+    shared = edge_start[uses == 2]
+    one, two = order[shared], order[shared + 1]
+    one_face, two_face = one // 3, two // 3
+    # Both running low to high (or both high to low) means one of the two is reversed.
+    differ = (start[one] < end[one]) == (start[two] < end[two])
+    distinct = one_face != two_face
+    one_face, two_face, differ = one_face[distinct], two_face[distinct], differ[distinct]
+    neighbours_of = np.concatenate([one_face, two_face])
+    neighbour = np.concatenate([two_face, one_face])
+    relation = np.concatenate([differ, differ])
+    by_face = np.argsort(neighbours_of, kind="stable")
+    offsets = np.zeros(face_count + 1, dtype=np.int64)
+    np.cumsum(np.bincount(neighbours_of, minlength=face_count), out=offsets[1:])
+    reverse = np.zeros(face_count, dtype=np.bool_)
+    part = np.full(face_count, -1, dtype=np.int64)
+    _winding_walk(offsets, neighbour[by_face], relation[by_face], reverse, part)
+    # Each part keeps its majority orientation.
+    reversed_share = np.bincount(part, weights=reverse) / np.bincount(part)
+    reverse ^= reversed_share[part] > 0.5
+    fixed = triangles.copy()
+    fixed[reverse] = fixed[reverse][:, ::-1]
+    return fixed, int(reverse.sum())
+
+
+@njit(cache=True, nogil=True)
+def _winding_walk(offsets, neighbours, differ, reverse, part):
+    """Breadth-first through each part: a neighbour wound differently gets the other state."""
+    queue = np.empty(len(reverse), dtype=np.int64)
+    parts = 0
+    for seed in range(len(reverse)):
+        if part[seed] >= 0:
+            continue
+        part[seed] = parts
+        head, tail = 0, 1
+        queue[0] = seed
+        while head < tail:
+            face = queue[head]
+            head += 1
+            for slot in range(offsets[face], offsets[face + 1]):
+                other = neighbours[slot]
+                if part[other] < 0:
+                    part[other] = parts
+                    reverse[other] = reverse[face] != differ[slot]
+                    queue[tail] = other
+                    tail += 1
+        parts += 1
+    return parts
 
 
 def smooth_normals(
@@ -306,19 +484,23 @@ def smooth_normals(
 ):
     """Weld by position, then compute per-corner normals that keep creases sharp.
 
+    The winding of each edge-connected part is made consistent after welding and before
+    the normals are computed (:func:`consistent_winding`); the returned triangles carry it.
+
     Returns
     -------
     positions, triangles, normals, collapsed
         The new vertex arrays (a welded vertex is split once per distinct corner normal
         around it) and the number of triangles that welding collapsed to zero area.
     """
-    welded, index = weld(positions, weld_tolerance)
+    welded, index = weld(positions, weld_tolerance, triangles)
     triangles = index[triangles]
     keep = nonzero_area(welded, triangles)
     collapsed = int(len(triangles) - keep.sum())
     triangles = np.ascontiguousarray(triangles[keep])
     if len(triangles) == 0:
         return welded, triangles, np.zeros_like(welded), collapsed
+    triangles, _ = consistent_winding(triangles)
     unit_face = face_normals(welded, triangles)
     weights = _corner_weights(welded, triangles, weighting)
     order, offsets = _vertex_corners(triangles, len(welded))
@@ -424,7 +606,9 @@ def load_mesh_file(
     Parameters
     ----------
     path
-        A file trimesh reads: OBJ (with its MTL), PLY, STL, GLB/glTF, OFF.
+        A file trimesh reads: OBJ (with its MTL), PLY, STL, GLB/glTF, OFF, told apart by
+        the extension. Text is read as UTF-8 (a byte-order mark is dropped) or, failing
+        that, in the encoding ``charset_normalizer`` finds.
     normals
         ``"auto"`` (the file's normals where it has them, else computed), ``"file"`` (the
         file's normals, an error where it has none) or ``"compute"`` (always computed).
@@ -436,91 +620,414 @@ def load_mesh_file(
     Raises
     ------
     ValueError
-        For a missing or unreadable file, a file without triangles, and every bad-mesh case
-        of :func:`make_mesh`.
+        Naming the file and the problem: a missing path; a directory, named pipe, socket or
+        device (refused before it is opened, so a pipe cannot block the call); an extension
+        of none of these formats; an empty or unreadable file; a file that is not valid in
+        its format (for an OBJ, the line and the statement: a face index out of range, OBJ
+        indices starting at 1, or one that is not an integer); a file without triangles;
+        and every bad-mesh case of :func:`make_mesh`.
     """
-    from .scene import Material, material_from_trimesh
+    from .scene import Material
 
     if normals not in NORMAL_SOURCES:
         raise ValueError(f"normals = {normals!r} must be one of {', '.join(NORMAL_SOURCES)}")
     if material is not None and not isinstance(material, Material):
         raise ValueError(f"material must be a Material, got {type(material).__name__}")
+    _check_angle(crease_angle)
+    _check_weld_tolerance(weld_tolerance)
+    if weighting not in WEIGHTINGS:
+        raise ValueError(f"weighting = {weighting!r} must be one of {', '.join(WEIGHTINGS)}")
     path = Path(os.fspath(path))
-    if not path.exists():
-        raise ValueError(f"mesh file not found: {path}")
-    if not path.is_file():
-        raise ValueError(f"not a mesh file: {path} is a directory or a special file")
-    if path.stat().st_size == 0:
-        raise ValueError(f"mesh file {path} is empty")
-    import trimesh
-
-    try:
-        loaded = trimesh.load(str(path), process=False, force="scene")
-    except IndexError as error:
-        raise ValueError(
-            f"cannot read mesh file {path}: a face refers to a vertex that does not exist ({error})"
-        ) from None
-    except (ImportError, UnicodeError) as error:
-        raise ValueError(
-            f"cannot read mesh file {path}: it is not a readable {path.suffix or 'mesh'} file "
-            f"({type(error).__name__}: {error})"
-        ) from None
-    except Exception as error:  # trimesh raises many kinds for a malformed file
-        raise ValueError(f"cannot read mesh file {path}: {type(error).__name__}: {error}") from None
+    data = _read_mesh_file(path)
+    loaded, carried_normals = _parse_mesh_file(data, path.suffix.lower()[1:], path)
     meshes = []
     for node in loaded.graph.nodes_geometry:
-        transform, geometry_name = loaded.graph[node]
-        geometry = loaded.geometry[geometry_name]
-        if not isinstance(geometry, trimesh.Trimesh) or len(geometry.faces) == 0:
-            continue
-        name = f"{path.stem}:{geometry_name}" if len(loaded.geometry) > 1 else path.stem
-        file_normals = _file_normals(geometry)
-        if normals == "file" and file_normals is None:
-            raise ValueError(f"mesh file {path} carries no vertex normals ({name})")
-        if normals == "compute":
-            file_normals = None
-        linear = np.asarray(transform[:3, :3], dtype=np.float64)
-        determinant = float(np.linalg.det(linear))
-        if not math.isfinite(determinant) or determinant == 0.0:
-            raise ValueError(f"mesh file {path}: node {node!r} has a singular transform")
-        positions = _as_positions(geometry.vertices, name) @ linear.T + transform[:3, 3]
-        triangles = np.asarray(geometry.faces)
-        if determinant < 0.0:  # a mirroring node turns counter-clockwise into clockwise
-            triangles = triangles[:, ::-1]
-        if file_normals is not None:
-            # Normals transform by the inverse transpose; make_mesh renormalizes them.
-            file_normals = file_normals @ np.linalg.inv(linear)
-        meshes.append(
-            make_mesh(
-                positions,
-                triangles,
-                file_normals,
-                material=material if material is not None else material_from_trimesh(geometry),
-                name=name,
-                crease_angle=crease_angle,
-                weighting=weighting,
-                weld_tolerance=weld_tolerance,
+        try:
+            mesh = _node_mesh(
+                loaded, node, path, carried_normals, normals, material,
+                crease_angle=crease_angle, weighting=weighting, weld_tolerance=weld_tolerance,
             )
-        )
+        except ValueError as error:
+            raise ValueError(f"mesh file {path}: {error}") from None
+        if mesh is not None:
+            meshes.append(mesh)
     if not meshes:
         raise ValueError(f"mesh file {path} holds no triangles")
     return meshes
 
 
-def _file_normals(geometry):
-    """The vertex normals the file carried, or ``None``.
+def _node_mesh(loaded, node, path, carried_normals, normals, material, **options):
+    """The :class:`Mesh` of one scene node, or ``None`` for a node without triangles."""
+    import trimesh
 
-    trimesh computes vertex normals lazily on request; normals read from a file are the ones
-    already in its cache before anything asks for them.
-    """
-    cache = getattr(geometry, "_cache", None)
+    from .scene import material_from_trimesh
+
+    transform, geometry_name = loaded.graph[node]
+    geometry = loaded.geometry[geometry_name]
+    if not isinstance(geometry, trimesh.Trimesh) or len(geometry.faces) == 0:
+        return None
+    name = f"{path.stem}:{geometry_name}" if len(loaded.geometry) > 1 else path.stem
+    file_normals = carried_normals.get(geometry_name)
+    if file_normals is not None and file_normals.shape != np.shape(geometry.vertices):
+        file_normals = None
+    if normals == "file" and file_normals is None:
+        raise ValueError(f"it carries no vertex normals ({name})")
+    if normals == "compute":
+        file_normals = None
+    linear = np.asarray(transform[:3, :3], dtype=np.float64)
+    determinant = float(np.linalg.det(linear))
+    if not math.isfinite(determinant) or determinant == 0.0:
+        raise ValueError(f"node {node!r} has a singular transform")
+    positions = _as_positions(geometry.vertices, name) @ linear.T + transform[:3, 3]
+    triangles = np.asarray(geometry.faces)
+    if determinant < 0.0:  # a mirroring node turns counter-clockwise into clockwise
+        triangles = triangles[:, ::-1]
+    if file_normals is not None:
+        # Normals transform by the inverse transpose; make_mesh renormalizes them.
+        file_normals = file_normals @ np.linalg.inv(linear)
+    return make_mesh(
+        positions,
+        triangles,
+        file_normals,
+        material=material if material is not None else material_from_trimesh(geometry),
+        name=name,
+        **options,
+    )
+
+
+def _read_mesh_file(path: Path) -> bytes:
+    """The bytes of a regular file with a mesh extension; a clear ``ValueError`` otherwise."""
     try:
-        present = cache is not None and "vertex_normals" in cache
-    except Exception:  # a private structure: treat anything unexpected as "no normals"
-        present = False
-    if not present:
+        status = path.stat()
+    except FileNotFoundError:
+        raise ValueError(f"mesh file not found: {path}") from None
+    except OSError as error:
+        raise ValueError(f"cannot read mesh file {path}: {error.strerror or error}") from None
+    kind = _special_file_kind(status.st_mode)
+    if kind is not None:
+        raise ValueError(f"not a mesh file: {path} is {kind}, not a regular file")
+    if path.suffix.lower() not in MESH_EXTENSIONS:
+        what = f"its extension {path.suffix!r} is" if path.suffix else "it has no extension:"
+        raise ValueError(
+            f"cannot read mesh file {path}: {what} not one of the mesh formats "
+            f"{', '.join(MESH_EXTENSIONS)}"
+        )
+    # Non-blocking, so that a file replaced by a named pipe since the check cannot block.
+    flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_BINARY", 0)
+    try:
+        descriptor = os.open(path, flags)
+    except OSError as error:
+        raise ValueError(f"cannot read mesh file {path}: {error.strerror or error}") from None
+    with os.fdopen(descriptor, "rb") as file:
+        kind = _special_file_kind(os.fstat(file.fileno()).st_mode)
+        if kind is not None:
+            raise ValueError(f"not a mesh file: {path} is {kind}, not a regular file")
+        try:
+            data = file.read()
+        except OSError as error:
+            raise ValueError(
+                f"cannot read mesh file {path}: {error.strerror or error}"
+            ) from None
+    if not data.strip():
+        raise ValueError(f"mesh file {path} is empty")
+    return data
+
+
+def _special_file_kind(mode: int) -> str | None:
+    """What a file that is not a regular file is, or ``None`` for a regular file."""
+    if stat.S_ISREG(mode):
         return None
-    values = np.asarray(geometry.vertex_normals, dtype=np.float64)
-    if values.shape != np.shape(geometry.vertices) or not np.any(values):
-        return None
-    return values.copy()
+    if stat.S_ISDIR(mode):
+        return "a directory"
+    if stat.S_ISFIFO(mode):
+        return "a named pipe (FIFO)"
+    if stat.S_ISSOCK(mode):
+        return "a socket"
+    if stat.S_ISCHR(mode) or stat.S_ISBLK(mode):
+        return "a device"
+    return "a special file"
+
+
+def _parse_mesh_file(data: bytes, file_type: str, path: Path):
+    """Parse through trimesh: return the scene and the vertex normals the file carried.
+
+    The normals are taken from what trimesh's format loader returns (its ``vertex_normals``
+    keyword for a geometry), before any geometry object is built, so that normals the
+    file carried are never confused with normals computed on request.
+    """
+    import trimesh
+    from trimesh.exchange.load import mesh_loaders
+    from trimesh.resolvers import FilePathResolver
+
+    label = FORMAT_NAMES[file_type]
+    if file_type == "obj":
+        source = io.StringIO(_checked_obj_text(data, path))
+    else:
+        if file_type == "stl":
+            _check_stl(data, path)
+        source = io.BytesIO(data)
+    try:
+        parsed = mesh_loaders[file_type](
+            file_obj=source, file_type=file_type, resolver=FilePathResolver(str(path))
+        )
+        if "geometry" not in parsed:  # a single mesh
+            parsed = {"geometry": {path.name: parsed}}
+        carried = {}
+        for name, geometry in parsed["geometry"].items():
+            if not isinstance(geometry, dict):
+                continue
+            geometry["process"] = False  # no merging: the file's vertices, as they are
+            if geometry.get("vertex_normals") is not None and "faces" in geometry:
+                carried[name] = np.array(geometry["vertex_normals"], dtype=np.float64)
+        loaded = trimesh.load(parsed, force="scene")
+    except Exception as error:  # trimesh raises many kinds for a malformed file
+        raise ValueError(
+            f"cannot read mesh file {path}: it is not a valid {label} file "
+            f"({type(error).__name__}: {error})"
+        ) from None
+    return loaded, carried
+
+
+def _check_stl(data: bytes, path: Path) -> None:
+    """Refuse bytes that are neither binary nor ASCII STL (trimesh would find no triangles)."""
+    if len(data) >= 84:
+        count = int.from_bytes(data[80:84], "little")
+        if 84 + 50 * count == len(data):
+            return
+    if data.lstrip()[:5].lower() == b"solid" and b"endsolid" in data.lower():
+        return
+    binary = (
+        f"{count} triangles would take {84 + 50 * count} bytes, the file has {len(data)}"
+        if len(data) >= 84
+        else f"the file has {len(data)} bytes, fewer than the 84 of a header"
+    )
+    raise ValueError(
+        f"cannot read mesh file {path}: it is not a valid STL file: neither binary STL "
+        f"({binary}) nor ASCII STL (solid ... endsolid)"
+    )
+
+
+# --------------------------------------------------------------------------------------------
+# OBJ text
+
+# Every statement of the OBJ format; a file whose first statement is none of these is not one.
+OBJ_STATEMENTS = frozenset(
+    "v vt vn vp f l p o g s mg usemtl mtllib maplib usemap lod shadow_obj trace_obj bevel "
+    "c_interp d_interp cstype deg bmat step curv curv2 surf parm trim hole scrv sp end con "
+    "ctech stech call csh".split()
+)
+_OBJ_ELEMENTS = {"v": "vertices", "vt": "texture coordinates", "vn": "normals"}
+_OBJ_INDEX_NAMES = {"v": "face index", "vt": "face texture index", "vn": "face normal index"}
+_NUMBER_TEXT = r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?|[+-]?(?i:nan|inf|infinity)"
+_NUMBER = re.compile(_NUMBER_TEXT)
+_INTEGER = re.compile(r"[+-]?\d+")
+_CONTROL = re.compile(r"[\x00-\x08\x0b\x0e-\x1f\x7f]")
+_INDEX_TEXT = r"[1-9]\d{0,17}"  # positive, within int64
+# A line of the common kind: space-separated numbers, positive indices of one form for the
+# whole face, any other statement, a comment. A file of such lines only needs its indices'
+# range checked; one line of any other kind sends the file through the line-by-line checks,
+# which name the problem or write the statement out plainly.
+_PLAIN_LINE = "|".join(
+    (
+        "",
+        "#.*",
+        rf"vn?(?: +(?:{_NUMBER_TEXT})){{3,}} *",
+        rf"vt(?: +(?:{_NUMBER_TEXT})){{2,}} *",
+        "f(?:"
+        + "|".join(
+            rf"(?: +{corner}){{3,}}"
+            for corner in (
+                _INDEX_TEXT,
+                f"{_INDEX_TEXT}/{_INDEX_TEXT}",
+                f"{_INDEX_TEXT}//{_INDEX_TEXT}",
+                f"{_INDEX_TEXT}/{_INDEX_TEXT}/{_INDEX_TEXT}",
+            )
+        )
+        + ") *",
+        r"(?!(?:v|vt|vn|f)(?: |$))[a-z_][a-z_0-9]*(?: .*)?",
+    )
+)
+_NOT_PLAIN_LINE = re.compile(rf"^(?!(?:{_PLAIN_LINE})$)", re.M)
+_FIRST_STATEMENT = re.compile(r"^[ \t]*([^#\s]\S*)", re.M)
+_FACE_INDICES = {
+    "v": re.compile(r"(?<![/\d])(\d+)"),
+    "vt": re.compile(r"\d/(\d+)"),
+    "vn": re.compile(r"/\d*/(\d+)"),
+}
+
+
+def _decode_text(data: bytes, path: Path, label: str) -> str:
+    """Text of a file: UTF-8 without its byte-order mark, UTF-16/32 by their marks, or the
+    encoding ``charset_normalizer`` finds (a Latin-1 comment must not stop a file)."""
+    for mark, codec in (
+        (codecs.BOM_UTF32_LE, "utf-32"),
+        (codecs.BOM_UTF32_BE, "utf-32"),
+        (codecs.BOM_UTF16_LE, "utf-16"),
+        (codecs.BOM_UTF16_BE, "utf-16"),
+    ):
+        if data.startswith(mark):
+            try:
+                return data.decode(codec)
+            except UnicodeDecodeError as error:
+                raise ValueError(
+                    f"cannot read mesh file {path}: it is not a valid {label} file: it starts "
+                    f"with a {codec.upper()} byte-order mark but is not {codec.upper()} ({error})"
+                ) from None
+    if data.startswith(codecs.BOM_UTF8):
+        data = data[len(codecs.BOM_UTF8):]
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError:
+        pass
+    from charset_normalizer import from_bytes
+
+    best = from_bytes(data).best()
+    if best is None:
+        raise ValueError(
+            f"cannot read mesh file {path}: it is not a valid {label} file: it is not text "
+            f"in any encoding"
+        )
+    return str(best)
+
+
+def _checked_obj_text(data: bytes, path: Path) -> str:
+    """The statements of an OBJ file, checked, for trimesh's parser.
+
+    Raises a ``ValueError`` naming the file, the line and the problem for binary data, a
+    first statement that is no OBJ statement, a coordinate that is not a number, a face with
+    fewer than three corners, and a face index that is not an integer or is out of range.
+    The text handed on holds its statements with the ``mtllib`` first, line continuations
+    joined, and negative (relative) indices made absolute: trimesh would read them relative
+    to the end of the file, not to the face's own line.
+    """
+    text = _decode_text(data, path, "OBJ")
+
+    def invalid(problem: str) -> ValueError:
+        return ValueError(f"cannot read mesh file {path}: it is not a valid OBJ file: {problem}")
+
+    control = _CONTROL.search(text)
+    if control is not None:
+        line = text.count("\n", 0, control.start()) + 1
+        raise invalid(f"it holds binary data (U+{ord(control.group()):04X} on line {line})")
+    text = text.replace("\r\n", "\n").replace("\r", "\n")
+    first = _FIRST_STATEMENT.search(text)
+    if first is not None and first.group(1) not in OBJ_STATEMENTS:
+        line = text.count("\n", 0, first.start()) + 1
+        raise invalid(f"line {line} starts with {first.group(1)[:40]!r}, no OBJ statement")
+    if "\\\n" not in text and _NOT_PLAIN_LINE.search(text) is None:
+        plain = _plain_obj_text(text)
+        if plain is not None:
+            return plain
+    return _obj_statements(text.split("\n"), invalid)
+
+
+def _plain_obj_text(text: str) -> str | None:
+    """A file of plain lines with its ``mtllib`` first, or ``None`` where an index is out of
+    range (the line-by-line checks then find the line)."""
+    counts = {kind: text.count(f"\n{kind} ") + text.startswith(f"{kind} ")
+              for kind in ("v", "vt", "vn")}
+    faces = " ".join(re.findall(r"^f (.*)$", text, re.M))
+    if "/" not in faces:  # vertex indices alone, the usual case: parsed in one call
+        indices = {"v": np.fromstring(faces, dtype=np.int64, sep=" ") if faces else []}
+    else:
+        indices = {kind: np.array(pattern.findall(faces), dtype=np.int64)
+                   for kind, pattern in _FACE_INDICES.items()}
+    for kind, found in indices.items():
+        if len(found) and int(np.max(found)) > counts[kind]:
+            return None
+    libraries = re.findall(r"^mtllib .*$", text, re.M)
+    # trimesh reads the first "mtllib" anywhere in the text, a comment's included.
+    return "\n".join(libraries + [text])
+
+
+def _obj_statements(lines: list[str], invalid) -> str:
+    """Check an OBJ file line by line; return one plain statement a line, comments dropped."""
+    counts = {"v": 0, "vt": 0, "vn": 0}
+    highest = {}  # kind -> (largest positive index, its line)
+    libraries, statements = [], []
+    number = 0
+    while number < len(lines):
+        line_number = number + 1
+        line = lines[number].strip()
+        number += 1
+        while line.endswith("\\") and number < len(lines):  # a continued line
+            line = (line[:-1] + " " + lines[number]).strip()
+            number += 1
+        if not line or line[0] == "#":
+            continue
+        keyword = line.split(None, 1)[0]
+        if keyword in counts:
+            values = _checked_coordinates(keyword, line, line_number, invalid)
+            counts[keyword] += 1
+            statements.append(keyword + " " + " ".join(values))
+        elif keyword == "f":
+            corners = line.split("#", 1)[0].split()[1:]  # without a trailing comment
+            statements.append(_checked_face(corners, line_number, counts, highest, invalid))
+        elif keyword == "mtllib":
+            libraries.append(line)
+        else:  # names (usemtl, o, g) may hold a "#": the line is kept as it is
+            statements.append(keyword + " " + line[len(keyword):].strip())
+    for kind, (index, line_number) in highest.items():
+        if index > counts[kind]:
+            raise invalid(
+                f"line {line_number}: {_OBJ_INDEX_NAMES[kind]} {index} is out of range: the "
+                f"file has {counts[kind]} {_OBJ_ELEMENTS[kind]}"
+            )
+    # trimesh reads the first "mtllib" anywhere in the text: put the statement first.
+    return "\n".join(libraries + statements) + "\n"
+
+
+def _checked_coordinates(keyword, line, line_number, invalid) -> list[str]:
+    """The numbers of one ``v``, ``vt`` or ``vn`` statement, checked."""
+    values = line.split("#", 1)[0].split()[1:]  # without a trailing comment
+    needed = 1 if keyword == "vt" else 3
+    if len(values) < needed:
+        raise invalid(f"line {line_number}: {keyword!r} needs {needed} numbers, has {len(values)}")
+    for value in values:
+        if not _NUMBER.fullmatch(value):
+            raise invalid(f"line {line_number}: coordinate {value[:40]!r} is not a number")
+    if keyword == "vt" and len(values) == 1:  # u alone: trimesh reads (u, v) pairs
+        values = [values[0], "0"]
+    return values
+
+
+def _checked_face(corners, line_number, counts, highest, invalid) -> str:
+    """One ``f`` statement, checked, its relative indices made absolute."""
+    if len(corners) < 3:
+        raise invalid(
+            f"line {line_number}: a face needs 3 corners or more, this one has {len(corners)}"
+        )
+    form = None
+    written = []
+    for corner in corners:
+        parts = corner.split("/")
+        shape = tuple(part == "" for part in parts)
+        if len(parts) > 3 or parts[0] == "" or (form is not None and shape != form):
+            raise invalid(
+                f"line {line_number}: face corner {corner[:40]!r} is not of one form "
+                f"v, v/vt, v//vn or v/vt/vn for the whole face"
+            )
+        form = shape
+        for slot, (kind, part) in enumerate(zip(("v", "vt", "vn"), parts)):
+            if part == "":
+                continue
+            what = _OBJ_INDEX_NAMES[kind]
+            if not _INTEGER.fullmatch(part):
+                raise invalid(f"line {line_number}: {what} {part[:40]!r} is not an integer")
+            index = int(part)
+            if index == 0:
+                raise invalid(
+                    f"line {line_number}: {what} 0 is out of range: OBJ indices start at 1"
+                )
+            if index < 0:
+                absolute = counts[kind] + index + 1
+                if absolute < 1:
+                    raise invalid(
+                        f"line {line_number}: {what} {index} is out of range: only "
+                        f"{counts[kind]} {_OBJ_ELEMENTS[kind]} precede it"
+                    )
+                parts[slot] = str(absolute)
+            elif index > highest.get(kind, (0, 0))[0]:
+                highest[kind] = (index, line_number)
+        written.append("/".join(parts))
+    return "f " + " ".join(written)
