@@ -9,6 +9,7 @@ import os
 import socket
 import stat
 import threading
+import types
 from pathlib import Path
 
 import numpy as np
@@ -346,10 +347,11 @@ def test_check_writable_refuses_a_folder_without_write_permission(tmp_path):
 def test_json_is_plain_and_has_no_nan(tmp_path):
     value = {
         1: np.arange(3),
+        "mapping": types.MappingProxyType({"k": np.float64(2.0)}),
         "scalars": (np.float32(0.25), np.int16(-2), np.bool_(False)),
         "nonfinite": [float("nan"), np.float64("inf"), -np.inf],
     }
-    expected = {"1": [0, 1, 2], "scalars": [0.25, -2, False], "nonfinite": [None] * 3}
+    expected = {"1": [0, 1, 2], "mapping": {"k": 2.0}, "scalars": [0.25, -2, False], "nonfinite": [None] * 3}
     assert jsonable(value) == expected
     path = write_json(tmp_path / "v.json", value)
     assert json.loads(path.read_text()) == expected

@@ -13,15 +13,16 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Mapping
 
 import numpy as np
 
 
 def jsonable(value):
     """``value`` in plain JSON types: numpy arrays and scalars made Python lists and numbers,
-    tuples made lists, keys made strings, and non-finite floats made ``None`` (JSON has no
+    mappings made dicts, tuples made lists, keys made strings, and non-finite floats made ``None`` (JSON has no
     NaN or infinity). Anything else is left as it is, for :func:`json.dumps` to judge."""
-    if isinstance(value, dict):
+    if isinstance(value, Mapping):
         return {str(key): jsonable(item) for key, item in value.items()}
     if isinstance(value, (list, tuple)):
         return [jsonable(item) for item in value]

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._json import jsonable
 from .._validation import validate_epicenter, validate_exponent
 from ..fitting.minimax import epicenter_low, error_extrema, is_monotonic, monotonicity_grid
 from ..lobes import get_method, prepare
@@ -78,7 +79,7 @@ def measure(method: str, n, epicenter: float = 0.6, **options) -> dict:
     return {
         "method": record.name,
         "n": n,
-        "params": _jsonable(prepared.params),
+        "params": jsonable(prepared.params),
         "max_rel_error": extrema.max_relative_error,
         "argmax_t": extrema.argmax_t,
         "max_abs_error": float(np.max(np.abs(_lobe(prepared, t) - t**n))),
@@ -94,16 +95,3 @@ def _with_epicenter(method: str, options: dict, epicenter: float) -> dict:
     if "epicenter" in get_method(method).options:
         return {**options, "epicenter": epicenter}
     return dict(options)
-
-
-def _jsonable(params: dict) -> dict:
-    out = {}
-    for key, value in params.items():
-        if isinstance(value, np.ndarray):
-            value = value.tolist()
-        elif isinstance(value, (np.floating, np.integer)):
-            value = value.item()
-        elif isinstance(value, tuple):
-            value = list(value)
-        out[key] = value
-    return out
