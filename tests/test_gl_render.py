@@ -253,3 +253,19 @@ def test_failure_is_remembered_and_reported(monkeypatch):
     monkeypatch.delitem(sys.modules, "moderngl")
     with pytest.raises(context.GLUnavailableError, match="moderngl"):
         context.gl_context()  # remembered: not retried
+
+
+def test_a_materials_own_exponent_outside_the_methods_range_names_the_material(monkeypatch):
+    """As in the software renderer: an exponent of the scene's own (here 300, above the
+    table's range) is named with its material, before any GL context is asked for."""
+    from specshade.gl import renderer
+
+    def no_context():
+        raise AssertionError("a GL context was requested before the arguments were checked")
+
+    monkeypatch.setattr(renderer, "current_gl_context", no_context)
+    scene = Scene((sphere_mesh(1),)).with_material(Material(exponent=300, name="varnish"))
+    with pytest.raises(ValueError) as info:
+        renderer.render(scene, "lut", 64, size=(16, 12))
+    for fragment in ("'varnish'", "n = 300", "[1, 256]", "'lut'"):
+        assert fragment in str(info.value), str(info.value)

@@ -476,7 +476,7 @@ def prepare_frame(
 
     method = canonical_name(method)
     geometry = scene_geometry(scene)
-    exponents = material_exponents(geometry.materials, n)
+    exponents = material_exponents(geometry.materials, n, method)
     exported = {}
     for exponent in exponents:
         if exponent not in exported:
