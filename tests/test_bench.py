@@ -171,3 +171,75 @@ def test_full_run_times_frames_of_every_method():
     ]
     assert software == list(specshade.method_names()) * 2
     assert result["frames"]["skipped"] == []
+
+
+def test_the_public_call_is_timed_beside_its_kernel(tiny):
+    for record in tiny["methods"]:
+        for path in ("kernel_allocating", "public", "public_out"):
+            timing = record[path]
+            assert 0 < timing["low"] <= timing["median"] <= timing["high"]
+            assert timing["mvalues_per_s"] == pytest.approx(4096 / timing["median"] / 1e6)
+        # Per-round ratios (each a kernel's time over the public call's), so only bounded by
+        # the extremes of the two timings.
+        for ratio, kernel, public in (
+            ("public_vs_kernel", "kernel_allocating", "public"),
+            ("public_out_vs_kernel", "compiled", "public_out"),
+        ):
+            low = record[kernel]["low"] / record[public]["high"]
+            high = record[kernel]["high"] / record[public]["low"]
+            assert low <= record[ratio] <= high
+
+
+def test_the_cli_table_shows_the_public_call_ratios(tiny):
+    from rich.console import Console
+
+    from specshade.cli import _bench_table
+
+    console = Console(width=250, record=True)
+    console.print(_bench_table(tiny))
+    text = console.export_text()
+    assert "specular / kernel" in text and "out= / kernel" in text
+    for record in tiny["methods"]:
+        assert f"{record['public_vs_kernel']:.2f}" in text
+
+
+def test_time_alternating_times_every_function_every_round():
+    from specshade.bench.kernels import time_alternating
+
+    calls = []
+    timings, rounds = time_alternating(
+        [lambda: calls.append("a"), lambda: calls.append("b")], 10, 3
+    )
+    assert calls == ["a", "b", "a", "b", "b", "a", "a", "b"]  # warm-up, then alternating order
+    assert [len(r) for r in rounds] == [3, 3] and len(timings) == 2
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"frame_size": (0, 0)}, "width"), ({"frame_size": (64, 9000)}, "height"),
+    ({"frame_size": "big"}, "size"), ({"size": 0}, "size"), ({"size": 1.5}, "size"),
+    ({"repeats": 0}, "repeats"), ({"repeats": True}, "repeats"), ({"quick": "yes"}, "quick"),
+    ({"frames": None}, "frames"), ({"progress": 3}, "progress"),
+])
+def test_run_benchmark_checks_every_argument_before_any_timing(monkeypatch, kwargs, match):
+    import specshade.bench as bench
+
+    def no_timing(*args, **kwargs):
+        raise AssertionError("a kernel was timed before the arguments were checked")
+
+    monkeypatch.setattr(bench, "kernel_benchmark", no_timing)
+    monkeypatch.setattr(bench, "frame_benchmark", no_timing)
+    with pytest.raises(ValueError, match=match):
+        run_benchmark(**{"size": 64, "repeats": 1, **kwargs})
+
+
+@pytest.mark.parametrize("frame_size", ["0x0", "0x10", "10x0", "9000x10", "axb"])
+def test_cli_bench_refuses_a_bad_frame_size_before_any_timing(monkeypatch, capsys, frame_size):
+    import specshade.bench as bench
+
+    def no_timing(*args, **kwargs):
+        raise AssertionError("the benchmark ran before --frame-size was checked")
+
+    monkeypatch.setattr(bench, "run_benchmark", no_timing)
+    assert main(["bench", "--quick", "--frame-size", frame_size]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("specshade: error:") and frame_size in err[0]

@@ -418,3 +418,125 @@ def test_every_method_promises_the_same_on_both_paths(method):
     assert np.all((y >= 0) & (y <= 1))
     if get_method(method).monotonic:
         assert np.all(np.diff(y) >= -1e-12)
+
+
+# --------------------------------------------------------------------------------------------
+# Concurrent calls, whatever numba's threading layer.
+
+_CONCURRENT_SCRIPT = r"""
+import sys, threading
+import numpy as np
+import numba
+import specshade
+from specshade import compiled
+from specshade.render import render
+
+layer = sys.argv[1]
+t = np.random.default_rng(7).random(65536).astype(np.float32)
+methods = ("pow2-schlick", "schlick", "exact", "lut")
+# From the numpy path, so that the threads below make the very first parallel launches.
+expected = {m: specshade.specular(t, 64, m, backend="numpy") for m in methods}
+failures = []
+
+def calls(index):
+    try:
+        for call in range(20):
+            method = methods[(index + call) % len(methods)]
+            y = specshade.specular(t, 64, method, backend="numba")
+            # The two paths agree to float32 rounding (see the module's tolerances).
+            if not np.allclose(y, expected[method], rtol=1e-5, atol=1e-6):
+                failures.append((index, call, method))
+    except BaseException as error:  # noqa: BLE001 - reported below
+        failures.append(repr(error))
+
+threads = [threading.Thread(target=calls, args=(i,)) for i in range(4)]
+for thread in threads:
+    thread.start()
+for thread in threads:
+    thread.join()
+assert compiled.threading_layer() == numba.threading_layer() == layer, numba.threading_layer()
+assert not failures, failures
+
+# A small render from threads, beside specular calls from others.
+reference = render("sphere", "pow2-schlick", 64, size=(48, 32)).linear
+images = []
+
+def draw():
+    images.append(render("sphere", "pow2-schlick", 64, size=(48, 32)).linear)
+
+threads = [threading.Thread(target=draw) for _ in range(2)]
+threads += [threading.Thread(target=calls, args=(i,)) for i in range(2)]
+for thread in threads:
+    thread.start()
+for thread in threads:
+    thread.join()
+assert not failures, failures
+assert len(images) == 2 and all(np.array_equal(image, reference) for image in images)
+print("ok", numba.threading_layer())
+"""
+
+
+def _threading_layers() -> list[str]:
+    """The layers numba can load here: workqueue always, omp and tbb where their libraries
+    are installed."""
+    import importlib
+
+    layers = ["workqueue"]
+    for layer, module in (("omp", "numba.np.ufunc.omppool"), ("tbb", "numba.np.ufunc.tbbpool")):
+        try:
+            importlib.import_module(module)
+        except ImportError:
+            continue
+        layers.append(layer)
+    return layers
+
+
+@pytest.mark.parametrize("layer", _threading_layers())
+def test_concurrent_calls_are_safe_on_every_threading_layer(layer, tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    script = tmp_path / "threads_calling_specular.py"
+    script.write_text(_CONCURRENT_SCRIPT)
+    environment = {**os.environ, "NUMBA_THREADING_LAYER": layer, "NUMBA_NUM_THREADS": "4"}
+    result = subprocess.run(
+        [sys.executable, str(script), layer], capture_output=True, text=True, timeout=900,
+        env=environment,
+    )
+    assert result.returncode == 0, (result.returncode, result.stdout, result.stderr[-3000:])
+    assert result.stdout.strip() == f"ok {layer}"
+
+
+def test_launches_are_serialized_where_the_layer_is_not_threadsafe(monkeypatch):
+    held = []
+
+    def kernel(value):
+        held.append(compiled._LAUNCH_LOCK.locked())
+        return value
+
+    monkeypatch.setitem(compiled._LAYER, "name", "workqueue")
+    monkeypatch.setitem(compiled._LAYER, "threadsafe", False)
+    assert compiled.run_parallel(kernel, 3) == 3
+    monkeypatch.setitem(compiled._LAYER, "name", "omp")
+    monkeypatch.setitem(compiled._LAYER, "threadsafe", True)
+    assert compiled.run_parallel(kernel, 4) == 4
+    assert held == [True, False]
+    assert set(compiled.THREADSAFE_LAYERS) == {"tbb", "omp"}
+
+
+def test_every_parallel_kernel_is_launched_through_the_guard():
+    # A numba kernel compiled with parallel=True anywhere in the package must be launched by
+    # compiled.run_parallel, the one place that knows whether the threading layer is safe.
+    import pathlib
+    import re
+
+    import specshade
+
+    root = pathlib.Path(specshade.__file__).parent
+    pattern = re.compile(r"njit\([^)]*parallel\s*=\s*True")
+    users = [path for path in root.rglob("*.py") if pattern.search(path.read_text())]
+    assert users, "no parallel kernel found: the pattern is out of date"
+    for path in users:
+        text = path.read_text()
+        assert "run_parallel" in text, f"{path} compiles a parallel kernel without the guard"

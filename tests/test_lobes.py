@@ -416,3 +416,98 @@ def test_a_fresh_lut_exponent_under_strict_numpy_errors():
     with np.errstate(all="raise"):
         y = specular(np.array([0.0, 0.5, 1.0]), 177.25, "lut")
     np.testing.assert_allclose(y, [0.0, 0.0, 1.0], atol=1e-30)
+
+
+def _peak_traced_bytes(function) -> int:
+    """The most memory numpy allocated (tracemalloc counts array data) while ``function`` ran."""
+    import tracemalloc
+
+    tracemalloc.start()
+    try:
+        function()
+        return tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+
+
+class TestNoCopyAndOut:
+    """The public call returns the kernel's own array, and writes into ``out`` where given."""
+
+    SIZE = 1 << 20
+
+    @pytest.mark.parametrize("method", ["schlick", "pow2-schlick", "exact", "taylor"])
+    @pytest.mark.parametrize("shape", [(1 << 20,), (1024, 1024)])
+    def test_the_compiled_path_allocates_its_result_once(self, method, shape):
+        t = np.random.default_rng(1).random(shape, dtype=np.float32)
+        specular(t, 64, method, backend="numba")  # compile and fit outside the measurement
+        peak = _peak_traced_bytes(lambda: specular(t, 64, method, backend="numba"))
+        # One result array and a few small objects; a copy of it would double this.
+        assert peak < 1.1 * t.nbytes, peak / t.nbytes
+        y = specular(t, 64, method, backend="numba")
+        assert y.flags.owndata and y.flags.c_contiguous and y.flags.writeable
+        assert y.shape == shape and y.dtype == np.float32
+
+    @pytest.mark.parametrize("method", ["schlick", "pow2-schlick", "exact"])
+    def test_out_allocates_nothing_on_the_compiled_path(self, method):
+        t = np.random.default_rng(2).random(self.SIZE, dtype=np.float32)
+        out = np.empty_like(t)
+        specular(t, 64, method, backend="numba", out=out)
+        peak = _peak_traced_bytes(lambda: specular(t, 64, method, backend="numba", out=out))
+        assert peak < 0.01 * t.nbytes, peak / t.nbytes
+
+    @pytest.mark.parametrize("backend", ["numpy", "numba", "auto"])
+    @pytest.mark.parametrize("dtype", [np.float32, np.float64, np.float16])
+    @pytest.mark.parametrize("shape", [(7,), (3, 5), (), (0,), (40000,)])
+    def test_out_is_filled_and_returned(self, method, backend, dtype, shape):
+        t = np.random.default_rng(3).random(shape).astype(dtype)
+        if shape:
+            t.reshape(-1)[:4] = np.array([-1.0, np.nan, 2.0, 0.0])[: t.size]
+        expected = specular(t, 8, method, backend=backend)
+        out = np.full(shape, 7.0, dtype=dtype)
+        result = specular(t, 8, method, backend=backend, out=out)
+        assert result is out
+        np.testing.assert_array_equal(out, expected)
+
+    @pytest.mark.parametrize("backend", ["numpy", "numba"])
+    def test_out_may_be_t_itself(self, backend):
+        t = np.linspace(-0.5, 1.5, 101, dtype=np.float32)
+        expected = specular(t, 8, "schlick", backend=backend)
+        assert specular(t, 8, "schlick", backend=backend, out=t) is t
+        np.testing.assert_array_equal(t, expected)
+
+    @pytest.mark.parametrize("backend", ["numpy", "numba"])
+    def test_integer_cosines_write_a_float64_out(self, backend):
+        out = np.empty(3)
+        specular(np.array([0, 1, 2]), 8, "exact", backend=backend, out=out)
+        np.testing.assert_array_equal(out, [0.0, 1.0, 1.0])
+
+    @pytest.mark.parametrize("out, match", [
+        (np.empty(6, dtype=np.float32), r"out has shape \(6,\); t has shape \(5,\)"),
+        (np.empty((5, 1), dtype=np.float32), r"out has shape"),
+        (np.empty(5, dtype=np.float64), r"out has dtype float64; the lobe of this t is float32"),
+        (np.empty(5, dtype=">f4"), r"out has dtype >f4"),
+        (np.empty(10, dtype=np.float32)[::2], r"C-contiguous"),
+        ([0.0] * 5, r"out must be a numpy array, not list"),
+        (np.ma.masked_array(np.empty(5, dtype=np.float32)), r"not MaskedArray"),
+    ])
+    @pytest.mark.parametrize("backend", ["numpy", "numba"])
+    def test_unsuitable_out_is_refused(self, out, match, backend):
+        t = np.linspace(0, 1, 5, dtype=np.float32)
+        with pytest.raises(ValueError, match=match):
+            specular(t, 8, "schlick", backend=backend, out=out)
+
+    @pytest.mark.parametrize("backend", ["numpy", "numba"])
+    def test_read_only_and_overlapping_out_are_refused(self, backend):
+        t = np.linspace(0, 1, 6, dtype=np.float32)
+        read_only = np.empty(5, dtype=np.float32)
+        read_only.setflags(write=False)
+        with pytest.raises(ValueError, match=r"read-only"):
+            specular(t[:5], 8, "schlick", backend=backend, out=read_only)
+        buffer = np.linspace(0, 1, 6, dtype=np.float32)
+        with pytest.raises(ValueError, match=r"overlaps t"):
+            specular(buffer[:5], 8, "schlick", backend=backend, out=buffer[1:])
+        np.testing.assert_array_equal(buffer, t)  # nothing was written
+
+    def test_a_scalar_t_fills_a_zero_dimensional_out(self):
+        out = np.empty((), dtype=np.float64)
+        assert specular(0.5, 2, "exact", out=out) is out and out == 0.25

@@ -63,13 +63,18 @@ class TestValidateExponent:
 
 
 class TestValidateEpicenter:
-    @pytest.mark.parametrize("value", [0.6, 0.5, 1e-9, 0.999999, np.float64(0.3)])
-    def test_accepts_open_unit_interval(self, value):
+    @pytest.mark.parametrize(
+        "value", [0.6, 0.5, 1e-9, 1e-10, 0.999999, 1 - 2**-53, np.float64(0.3), np.float32(0.25)]
+    )
+    def test_accepts_the_documented_interval(self, value):
         assert validate_epicenter(value) == float(value)
 
-    @pytest.mark.parametrize("value", [0.0, 1.0, -0.1, 1.5, np.nan, np.inf, -np.inf])
+    @pytest.mark.parametrize(
+        "value", [0.0, -0.0, 5e-324, 1e-300, 9.9e-11, 1.0, -0.1, 1.5, np.nan, np.inf, -np.inf,
+                  10**400, -(10**400)]
+    )
     def test_refuses_outside(self, value):
-        with pytest.raises(ValueError, match=r"\(0, 1\)"):
+        with pytest.raises(ValueError, match=r"epicenter = .* is outside \[1e-10, 1\)"):
             validate_epicenter(value)
 
     @pytest.mark.parametrize("value", [True, "0.6", None, np.array([0.6])])
@@ -148,3 +153,71 @@ class TestOptionChecks:
                 check_positive_float("a", bad)
         with pytest.raises(ValueError, match=r"\(0, 0.5\]"):
             check_positive_float("cutoff", 0.6, 0.0, 0.5)
+
+
+class TestHugeAndOddNumbers:
+    """Integers too large for a float are out of range (``ValueError``), never
+    ``OverflowError``, and messages stay short."""
+
+    @pytest.mark.parametrize("n", [10**400, -(10**400), 10**5000, 2**1024],
+                             ids=["10**400", "-10**400", "10**5000", "2**1024"])
+    def test_exponent(self, n):
+        with pytest.raises(ValueError, match=r"integer of about \d+ digits is outside") as error:
+            validate_exponent(n)
+        assert len(str(error.value)) < 120
+
+    def test_complex_zero_dimensional_array(self):
+        with pytest.raises(ValueError, match=r"not a real number"):
+            validate_exponent(np.array(2 + 0j))
+
+    @pytest.mark.parametrize("value", [10**400, -(10**400), 10**5000],
+                             ids=["10**400", "-10**400", "10**5000"])
+    def test_options(self, value):
+        with pytest.raises(ValueError, match=r"option a = .*integer of about"):
+            check_positive_float("a", value)
+        with pytest.raises(ValueError, match=r"option terms = .*integer of about"):
+            check_integer_option("terms", value, 2, 12)
+
+    @pytest.mark.parametrize("value", ["0.5", b"1", np.bool_(True), np.array(0.5), [0.5]])
+    def test_real_options_refuse_what_is_not_a_number(self, value):
+        with pytest.raises(ValueError, match=r"option a = .* must be a real number in \(0, "):
+            check_positive_float("a", value)
+
+    def test_integer_options_take_integral_numpy_floats(self):
+        assert check_integer_option("terms", np.float32(4.0), 2, 12) == 4
+        for bad in (np.float32(4.5), np.bool_(True), np.inf, "4"):
+            with pytest.raises(ValueError, match=r"option terms = .* must be an integer in"):
+                check_integer_option("terms", bad, 2, 12)
+
+
+class TestCosineDtypes:
+    @pytest.mark.parametrize("kind", ["f4", "f8"])
+    def test_byte_order_is_kept_out_of_the_dtype(self, kind):
+        t = np.array([0.25, 0.5], dtype=">" + kind)
+        array, out_dtype, _ = as_cosine_array(t)
+        assert out_dtype == np.dtype(kind) and out_dtype.isnative and array.dtype.isnative
+        np.testing.assert_array_equal(array, [0.25, 0.5])
+
+    def test_big_endian_float16(self):
+        array, out_dtype, _ = as_cosine_array(np.array([0.5], dtype=">f2"))
+        assert array.dtype == np.float32 and out_dtype == np.float16 and out_dtype.isnative
+
+    @pytest.mark.parametrize("t, what", [
+        (None, "got NoneType"), ("0.5", "got str"), (b"1", "got bytes"),
+        (np.datetime64("2020"), "got datetime64"), (object(), "got object"),
+        (np.array(["a"]), "of strings"), (np.array([1], dtype="m8[s]"), "of timedeltas"),
+        ([0.5, None], "one a NoneType"), (np.zeros(2, dtype=[("a", "f4")]), "dtype"),
+    ])
+    def test_refuses_what_is_not_real_naming_it(self, t, what):
+        with pytest.raises(ValueError, match=r"t must be a real number") as error:
+            as_cosine_array(t)
+        assert what in str(error.value)
+
+    def test_refuses_masked_arrays(self):
+        with pytest.raises(ValueError, match=r"masked array"):
+            as_cosine_array(np.ma.masked_array([0.5], mask=[True]))
+
+    def test_huge_integers_in_object_arrays_become_infinities(self):
+        array, out_dtype, _ = as_cosine_array([1, 10**400, -(10**400)])
+        assert out_dtype == np.float64
+        np.testing.assert_array_equal(array, [1.0, np.inf, -np.inf])

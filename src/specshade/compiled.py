@@ -4,6 +4,17 @@ The kernel is made from the very function the numpy path calls (see :mod:`specsh
 numba compiles the formula for one scalar, inlines it in a ``prange`` loop that also clamps
 ``t``, and so evaluates the whole lobe in one pass over memory. One kernel is built per
 formula and specialised by numba per argument types (float32 or float64 ``t``).
+
+Concurrent calls
+----------------
+numba runs a parallel kernel on its threading layer: ``tbb``, ``omp`` or, where neither
+library is installed, its own ``workqueue``, which aborts the whole process when two threads
+launch parallel kernels at once. Every parallel kernel of specshade is therefore launched
+through :func:`run_parallel`, which serializes launches (a lock) unless the layer that numba
+chose is one of the threadsafe ones (:data:`THREADSAFE_LAYERS`); the layer is known only once
+a parallel kernel has run, so the first launches always take the lock. The renderer's kernels
+are compiled without ``parallel=True`` and run on Python threads of their own
+(:mod:`specshade.render.parallel`): they never touch the threading layer.
 """
 
 from __future__ import annotations
@@ -18,6 +29,44 @@ _KERNELS: dict = {}
 _SCALARS: dict = {}
 _LOCK = threading.RLock()
 _STATE = {"checked": False, "available": False, "error": ""}
+
+# numba's threading layers that take concurrent launches of parallel kernels from several
+# threads (numba's documentation, "The Threading Layers"); "workqueue" does not.
+THREADSAFE_LAYERS = ("tbb", "omp")
+_LAUNCH_LOCK = threading.Lock()
+_LAYER = {"name": None, "threadsafe": False}
+
+
+def run_parallel(kernel, *arguments):
+    """``kernel(*arguments)`` for a numba kernel compiled with ``parallel=True``, safe to call
+    from any number of threads at once whatever numba's threading layer.
+
+    Launches are serialized unless the active layer is threadsafe; once numba has chosen its
+    layer (at the first parallel run) the check is one dictionary lookup.
+    """
+    if _LAYER["threadsafe"]:
+        return kernel(*arguments)
+    with _LAUNCH_LOCK:
+        result = kernel(*arguments)
+        if _LAYER["name"] is None:
+            _note_threading_layer()
+    return result
+
+
+def _note_threading_layer() -> None:
+    import numba
+
+    try:
+        name = numba.threading_layer()
+    except ValueError:  # no parallel kernel has run yet
+        return
+    _LAYER["name"] = name
+    _LAYER["threadsafe"] = name in THREADSAFE_LAYERS
+
+
+def threading_layer() -> str | None:
+    """The threading layer numba runs parallel kernels on, once one has run (else ``None``)."""
+    return _LAYER["name"]
 
 
 def numba_available() -> bool:
@@ -76,6 +125,7 @@ def _build_kernel(formula, arity: int, literals: dict):
     values = ", ".join(str(literals[i]) if i in literals else f"a{i}" for i in range(arity))
     namespace = {"numba": numba, "scalar": scalar}
     exec(_KERNEL_SOURCE.format(names=names, values=values), namespace)
+    # Launched through run_parallel only (see "Concurrent calls" above).
     return numba.njit(parallel=True, nogil=True, error_model="numpy")(namespace["kernel"])
 
 
@@ -116,22 +166,36 @@ def scalar_lobe(prepared: Prepared):
     return function, tuple(_kernel_argument(value) for value in prepared.args)
 
 
+def kernel_call(prepared: Prepared, dtype) -> tuple:
+    """``(kernel, arguments)``: the compiled kernel of ``prepared`` and the constants it takes
+    after ``(t, out)`` for cosines of ``dtype`` (``zero``, ``one`` and the formula's
+    constants in that precision). Made once per prepared method and dtype."""
+    if not numba_available():
+        raise RuntimeError(f"backend 'numba' is not available: {_STATE['error']}")
+    dtype = np.dtype(dtype)
+    calls = prepared.compiled_calls
+    call = calls.get(dtype)
+    if call is None:
+        scalar_type = dtype.type
+        args = tuple(_kernel_argument(value, scalar_type) for value in prepared.args)
+        kernel = kernel_for(prepared.formula, len(args), integer_literals(prepared.args))
+        call = (kernel, (scalar_type(0), scalar_type(1), *args))
+        calls[dtype] = call
+    return call
+
+
 def evaluate(prepared: Prepared, t: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """Evaluate ``prepared`` on the float32 or float64 array ``t`` with the compiled kernel.
 
-    ``out``, when given, must be a C-contiguous array of ``t``'s size and dtype; the result is
-    written there (benchmarks use it to keep allocation out of the timing).
+    ``out``, when given, must be a C-contiguous array of ``t``'s shape (or size) and dtype;
+    the result is written there and ``out`` is returned. Without it the kernel writes into a
+    new array of ``t``'s shape, which is returned as it is (it owns its data).
     """
-    if not numba_available():
-        raise RuntimeError(f"backend 'numba' is not available: {_STATE['error']}")
-    flat = np.ascontiguousarray(t).reshape(-1)
     if out is None:
-        out = np.empty_like(flat)
-    elif out.dtype != flat.dtype or out.size != flat.size or not out.flags.c_contiguous:
+        out = np.empty(t.shape, dtype=t.dtype)
+    elif out.dtype != t.dtype or out.size != t.size or not out.flags.c_contiguous:
         raise ValueError("out must be a C-contiguous array of the same size and dtype as t")
-    out = out.reshape(-1)
-    dtype = flat.dtype.type
-    args = tuple(_kernel_argument(value, dtype) for value in prepared.args)
-    kernel = kernel_for(prepared.formula, len(args), integer_literals(prepared.args))
-    kernel(flat, out, dtype(0), dtype(1), *args)
-    return out.reshape(t.shape)
+    kernel, arguments = kernel_call(prepared, t.dtype)
+    flat = t.reshape(-1) if t.flags.c_contiguous else np.ascontiguousarray(t).reshape(-1)
+    run_parallel(kernel, flat, out.reshape(-1), *arguments)
+    return out

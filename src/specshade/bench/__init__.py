@@ -4,10 +4,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from .. import _files
 from ..lobes import method_names
-from .frames import frame_benchmark
-from .kernels import DEFAULT_SIZE, QUICK_SIZE, kernel_benchmark, machine_description
+from .frames import DEFAULT_FRAME_SIZE, frame_benchmark
+from .kernels import DEFAULT_SIZE, QUICK_SIZE, check_count, kernel_benchmark, machine_description
 
 __all__ = [
     "DEFAULT_SIZE",
@@ -33,14 +35,25 @@ def run_benchmark(
     ``quick`` uses 2**20 values and 3 repeats for the kernels (2**24 and 7 otherwise), and
     3 frames per case of ``exact`` and ``pow2-schlick``; the full run times 5 frames of every
     method. Frames are 1920x1080 unless ``frame_size`` says otherwise.
+
+    Every argument is checked before anything is timed: a bad ``frame_size`` fails at once,
+    not after the kernels.
     """
+    from ..render import validate_size
+
+    for name, flag in (("quick", quick), ("frames", frames)):
+        if not isinstance(flag, (bool, np.bool_)):
+            raise ValueError(f"{name} = {flag!r} must be True or False")
     if size is None:
         size = QUICK_SIZE if quick else DEFAULT_SIZE
-    if repeats is None:
-        repeats = 3 if quick else 7
+    size = check_count("size", size)
+    repeats = check_count("repeats", (3 if quick else 7) if repeats is None else repeats)
+    frame_size = validate_size(DEFAULT_FRAME_SIZE if frame_size is None else frame_size)
+    if progress is not None and not callable(progress):
+        raise ValueError(f"progress = {progress!r} must be callable")
     result = {"kernels": kernel_benchmark(size=size, repeats=repeats, progress=progress)}
     if frames:
-        kwargs = {} if frame_size is None else {"size": frame_size}
+        kwargs = {"size": frame_size}
         if not quick:
             kwargs["methods"] = tuple(method_names())
         result["frames"] = frame_benchmark(repeats=3 if quick else 5, progress=progress, **kwargs)

@@ -12,6 +12,19 @@ beside three baselines measured in the same run:
 Each timing is the median of ``repeats`` runs after a warm-up run (which also compiles the
 numba kernels), with the spread (min and max) reported; outputs are preallocated so that
 allocation and page faults stay out of every number alike.
+
+The public call against its kernel
+----------------------------------
+What :func:`specshade.specular` costs above the compiled kernel it runs is measured per method
+in two pairs, each pair timed in alternation (so that both see the same machine):
+
+* ``specular(t, n, method, backend="numba")`` beside the bare kernel writing into a new
+  ``numpy.empty`` array, as a hand-written kernel that returns its result does (both pay for
+  the allocation and its page faults);
+* ``specular(..., out=buffer)`` beside the bare kernel writing into a given array.
+
+``public_vs_kernel`` and ``public_out_vs_kernel`` are the throughput of the public call over
+that of its kernel (1 is no overhead), the median of the per-round ratios.
 """
 
 from __future__ import annotations
@@ -59,9 +72,47 @@ def time_call(function, values: int, repeats: int) -> Timing:
     return Timing(float(np.median(samples)), samples[0], samples[-1], values)
 
 
+def time_alternating(functions, values: int, repeats: int) -> tuple[list, list]:
+    """Warm each of ``functions`` up once, then time ``repeats`` rounds calling each in turn
+    (in reverse order every other round, so that no function always runs after the same one).
+
+    Returns the :class:`Timing` of each function and, per function, its per-round times.
+    """
+    for function in functions:
+        function()
+    rounds = [[] for _ in functions]
+    order = list(range(len(functions)))
+    for round_index in range(repeats):
+        for index in order if round_index % 2 == 0 else order[::-1]:
+            start = time.perf_counter()
+            functions[index]()
+            rounds[index].append(time.perf_counter() - start)
+    timings = []
+    for samples in rounds:
+        ordered = sorted(samples)
+        timings.append(Timing(float(np.median(ordered)), ordered[0], ordered[-1], values))
+    return timings, rounds
+
+
+def _paired_ratio(reference: list, measured: list) -> float:
+    """Median over rounds of ``reference / measured`` time: ``measured``'s throughput
+    relative to ``reference``'s."""
+    return float(np.median([r / m for r, m in zip(reference, measured)]))
+
+
+def check_count(name: str, value) -> int:
+    """A positive integer argument of the benchmark, or ``ValueError`` naming it."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or (
+        value < 1
+    ):
+        raise ValueError(f"{name} = {value!r} must be a positive integer")
+    return int(value)
+
+
 def _copy_kernel():
     import numba
 
+    # Launched through compiled.run_parallel only, as every parallel kernel is.
     @numba.njit(parallel=True, nogil=True)
     def copy(source, destination):
         for i in numba.prange(source.size):
@@ -108,14 +159,15 @@ def kernel_benchmark(
 
     ``baselines`` holds, per exponent, the throughput of ``numpy.power``, the compiled exact
     ``pow`` and the compiled copy. Each record of ``methods`` has ``method``, ``n``,
-    ``params``, ``numpy`` and ``compiled`` throughputs (with spread), their ratios to
-    ``numpy.power`` and to the copy floor, and ``max_rel_error`` on the epicenter.
+    ``params``, ``numpy`` and ``compiled`` throughputs (with spread; ``compiled`` is the bare
+    kernel writing into a given array), their ratios to ``numpy.power`` and to the copy
+    floor, and ``max_rel_error`` on the epicenter; then the public call against its kernel
+    (see the module's notes): ``kernel_allocating``, ``public`` and ``public_out``
+    throughputs and the ratios ``public_vs_kernel`` and ``public_out_vs_kernel``.
     ``progress(step, done, total)`` is called after each measurement.
     """
-    if isinstance(size, bool) or not isinstance(size, (int, np.integer)) or size < 1:
-        raise ValueError(f"size = {size!r} must be a positive integer")
-    if isinstance(repeats, bool) or not isinstance(repeats, (int, np.integer)) or repeats < 1:
-        raise ValueError(f"repeats = {repeats!r} must be a positive integer")
+    size = check_count("size", size)
+    repeats = check_count("repeats", repeats)
     if not compiled.numba_available():
         raise RuntimeError("the kernel benchmark needs numba for its compiled path and floor")
     methods = list(method_names() if methods is None else methods)
@@ -135,15 +187,18 @@ def kernel_benchmark(
 
     baselines = {}
     records = []
-    copy_timing = time_call(lambda: copy(t, out), t.size, repeats)
+    run = compiled.run_parallel
+    copy_timing = time_call(lambda: run(copy, t, out), t.size, repeats)
     for n in exponents:
         power_n = np.float32(n)
         power = time_call(lambda: np.power(t, power_n, out=out), t.size, repeats)
         step(f"numpy.power n={n}")
-        exact = prepare("exact", n)
-        compiled_pow = time_call(lambda: compiled.evaluate(exact, t, out), t.size, repeats)
+        exact_kernel, exact_arguments = compiled.kernel_call(prepare("exact", n), t.dtype)
+        compiled_pow = time_call(
+            lambda: run(exact_kernel, t, out, *exact_arguments), t.size, repeats
+        )
         step(f"compiled pow n={n}")
-        copy_n = time_call(lambda: copy(t, out), t.size, repeats)
+        copy_n = time_call(lambda: run(copy, t, out), t.size, repeats)
         step(f"compiled copy n={n}")
         # The floor is the faster of the two copy measurements: a floor must not be noisy-low.
         floor = min(copy_timing.median, copy_n.median)
@@ -160,7 +215,17 @@ def kernel_benchmark(
                 lambda: specular(t, n, method, backend="numpy"), t.size, repeats
             )
             step(f"{method} numpy n={n}")
-            compiled_timing = time_call(lambda: compiled.evaluate(prepared, t, out), t.size, repeats)
+            kernel, arguments = compiled.kernel_call(prepared, t.dtype)
+            (compiled_timing, allocating, public, public_out), rounds = time_alternating(
+                [
+                    lambda: run(kernel, t, out, *arguments),
+                    lambda: run(kernel, t, np.empty_like(t), *arguments),
+                    lambda: specular(t, n, method, backend="numba"),
+                    lambda: specular(t, n, method, backend="numba", out=out),
+                ],
+                t.size,
+                repeats,
+            )
             step(f"{method} compiled n={n}")
             records.append(
                 {
@@ -173,6 +238,11 @@ def kernel_benchmark(
                     "numpy_vs_numpy_power": power.median / numpy_timing.median,
                     "compiled_vs_copy_floor": floor / compiled_timing.median,
                     "max_rel_error": fit(method, n).max_relative_error,
+                    "kernel_allocating": _timing_dict(allocating),
+                    "public": _timing_dict(public),
+                    "public_out": _timing_dict(public_out),
+                    "public_vs_kernel": _paired_ratio(rounds[1], rounds[2]),
+                    "public_out_vs_kernel": _paired_ratio(rounds[0], rounds[3]),
                 }
             )
     return {

@@ -6,6 +6,7 @@ from dataclasses import asdict, dataclass, field
 
 from .._validation import validate_epicenter, validate_exponent
 from ..lobes import get_method, prepare
+from ..lobes._base import thawed_value
 from .minimax import ErrorExtrema, error_extrema, is_monotonic, theta_of
 from .tables import choose_squarings, fitted, fitted_parameter, generate_tables, write_tables
 
@@ -25,7 +26,11 @@ __all__ = [
 
 @dataclass(frozen=True)
 class FitResult:
-    """What :func:`fit` found for one method and exponent."""
+    """What :func:`fit` found for one method and exponent.
+
+    ``params`` and ``options`` are this result's own dictionaries: changing them changes
+    nothing that :func:`fit`, :func:`specshade.specular` or the GLSL export computes later.
+    """
 
     method: str
     n: float
@@ -73,7 +78,7 @@ def fit(method: str, n, epicenter: float = 0.6, **options) -> FitResult:
         method=record.name,
         n=value,
         epicenter=epicenter,
-        params=dict(prepared.params),
+        params=thawed_value(prepared.params),  # the caller's own copy of the cached values
         max_relative_error=extrema.max_relative_error,
         argmax_t=extrema.argmax_t,
         argmax_theta=theta_of(extrema.argmax_t),

@@ -129,7 +129,9 @@ def solve_minimax(make_prepared, n: float, guess: float, epicenter: float = 0.6)
         high *= 2.0
         f_high = balance(high)
     if not (f_low >= 0.0 >= f_high):
-        raise RuntimeError(f"could not bracket the minimax parameter for n = {n}")
+        raise RuntimeError(
+            f"could not bracket the minimax parameter for n = {n}, epicenter = {epicenter}"
+        )
     if f_low == 0.0:
         p = low
     elif f_high == 0.0:

@@ -15,6 +15,7 @@ from importlib import resources
 from pathlib import Path
 
 from .._files import write_json
+from ..lobes._base import frozen_value, thawed_value
 from .minimax import solve_minimax
 
 TABLE_N = tuple(range(1, 257))
@@ -41,7 +42,7 @@ def _maker(method: str, n: float, squarings: int | None):
     return lambda p: record.prepare(n, k=p, squarings=squarings)
 
 
-@lru_cache(maxsize=8192)
+@lru_cache(maxsize=8192, typed=True)
 def fit_on_demand(method: str, n: float, squarings: int | None, epicenter: float):
     """``(parameter, max_relative_error)`` of a fresh minimax fit."""
     if method not in FITTED_METHODS:
@@ -58,19 +59,30 @@ def table_path() -> Path:
 
 
 @lru_cache(maxsize=1)
-def load_tables() -> dict:
-    """The shipped tables (empty where the file is missing, so everything is fitted)."""
+def _shipped_tables():
+    """The shipped tables as read, once, and frozen (read-only mappings, tuples): every
+    lookup shares them, so no caller may change them."""
     path = table_path()
     if not path.exists():
-        return {}
+        return frozen_value({})
     with path.open(encoding="utf-8") as handle:
-        return json.load(handle)
+        return frozen_value(json.load(handle))
+
+
+def load_tables() -> dict:
+    """The shipped tables, as the caller's own copy (empty where the file is missing, so
+    everything is fitted). The file is read once; ``load_tables.cache_clear()`` reads it
+    again on the next call."""
+    return thawed_value(_shipped_tables())
+
+
+load_tables.cache_clear = _shipped_tables.cache_clear
 
 
 def _table_entry(method: str, n: float, squarings: int | None, epicenter: float):
     if epicenter != TABLE_EPICENTER or not float(n).is_integer() or not 1 <= n <= 256:
         return None
-    tables = load_tables()
+    tables = _shipped_tables()
     if method not in tables:
         return None
     column = tables[method] if squarings is None else tables[method].get(str(squarings))
@@ -83,9 +95,9 @@ def _table_entry(method: str, n: float, squarings: int | None, epicenter: float)
 
 
 @lru_cache(maxsize=1)
-def _row_index() -> dict[int, int]:
-    """Row of each tabulated exponent, read from the file's own ``n`` list."""
-    return {int(n): row for row, n in enumerate(load_tables().get("n", []))}
+def _row_index():
+    """Row of each tabulated exponent, read from the file's own ``n`` list (read-only)."""
+    return frozen_value({int(n): row for row, n in enumerate(_shipped_tables().get("n", ()))})
 
 
 def fitted(method: str, n: float, squarings: int | None, epicenter: float = TABLE_EPICENTER):

@@ -292,6 +292,18 @@ def _write_flush(w: _Writer, name: str, value: str, floor, clamp_negative: bool)
         w.declare(name, value)
 
 
+def _check_denominator(w: _Writer, c: float):
+    """Refuse, under mediump, a Schlick constant ``c = a - 1`` that fp16 rounds to -1: the
+    denominator ``1 + c (1 - x)`` would be 0 at ``x = 0`` and the lobe 0/0 there. (float32,
+    highp, holds every accepted ``a``: see ``PARAMETER_MIN`` in :mod:`specshade.lobes._forms`.)
+    """
+    if w.check_fp16 and float(np.float16(c)) <= -1.0:
+        raise ValueError(
+            f"parameter {c + 1.0:.6g} is too small for mediump: fp16 rounds {c:.9g} to -1, so "
+            "1 + c (1 - t) would vanish at t = 0; use precision='highp'"
+        )
+
+
 def _write_fixed_body(w: _Writer, prepared, one_minus_x: str, arccos: str, lut_access):
     """Statements computing ``y`` from ``x`` for one fixed ``n`` (numpy's formula, in order)."""
     formula = prepared.formula
@@ -299,8 +311,10 @@ def _write_fixed_body(w: _Writer, prepared, one_minus_x: str, arccos: str, lut_a
     if formula is exact_formula:
         w.declare("y", f"x > 0.0 ? pow(x, {w.constant(a['n'])}) : 0.0", comment="no pow(0, n)")
     elif formula is schlick_quotient:
+        _check_denominator(w, a["c"])
         w.declare("y", f"x / (1.0 + {w.constant(a['c'])} * {one_minus_x})")
     elif formula is pow2_schlick_form:
+        _check_denominator(w, a["c"])
         w.declare("q", f"x / (1.0 + {w.constant(a['c'])} * {one_minus_x})")
         _write_flush(w, "y", "q", a.get("floor"), clamp_negative=False)
         w.squarings("y", a["squarings"])
@@ -439,7 +453,11 @@ def _write_uniform_body(w: _Writer, record, options, one_minus_x: str, arccos: s
             floor = formula_arguments(prepare(name, 64.0, k=k)).get("floor") if k else None
             _write_flush(w, "y", "cosine", floor, clamp_negative=True)
         if k is None:
-            w.raw("for (int i = 0; i < 5; ++i) { if (float(1 << i) < k) { y = y * y; } }")
+            # One squaring per power of two below k; float arithmetic, since GLSL ES 1.00 has
+            # no integer shifts.
+            w.declare("below_k", "1.0", comment="2^i")
+            w.raw("for (int i = 0; i < 5; ++i) { if (below_k < k) { y = y * y; } "
+                  "below_k = 2.0 * below_k; }")
         else:
             w.squarings("y", int(k).bit_length() - 1)
     elif name == "kuijk-blake":

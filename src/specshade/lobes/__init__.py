@@ -20,7 +20,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from .._validation import as_cosine_array, clamp_cosine, validate_exponent
+from .._validation import as_cosine_array, clamp_cosine, short_repr, validate_exponent
 from ._base import LobeMethod, Prepared
 from . import (
     chebyshev,
@@ -80,6 +80,8 @@ def _key(name: str) -> str:
 
 
 _LOOKUP = {_key(name): name for name in METHODS} | {_key(k): v for k, v in _ALIASES.items()}
+# The canonical names and the aliases as written, looked up before any normalization.
+_SPELLINGS = {name: name for name in METHODS} | _ALIASES
 
 
 def method_names() -> list[str]:
@@ -95,6 +97,9 @@ def canonical_name(method: str) -> str:
     >>> canonical_name("Kuijk_Blake")
     'kuijk-blake'
     """
+    name = _SPELLINGS.get(method) if type(method) is str else None
+    if name is not None:
+        return name
     if not isinstance(method, str):
         raise ValueError(f"method must be a string, one of: {', '.join(METHODS)}")
     try:
@@ -110,7 +115,19 @@ def get_method(method: str) -> LobeMethod:
     return METHODS[canonical_name(method)]
 
 
-def _check_options(record: LobeMethod, options: dict) -> None:
+# What an option's value may be before the method checks it: a number, a string, bytes, a
+# boolean or None (numpy scalars included), all hashable. Anything else (lists, arrays,
+# objects) is refused before the cache is consulted.
+_OPTION_TYPES = (type(None), bool, int, float, str, bytes, np.bool_, np.number, np.str_)
+
+
+def _frozen_options(record: LobeMethod, options: dict) -> tuple:
+    """``options`` checked against the method's names and the accepted types, as a cache key.
+
+    The key holds each value's type beside it: ``True == 1`` and ``1 == 1.0`` in Python, and
+    a key without types would hand ``squarings=True`` the result cached for ``squarings=1``
+    instead of the method's refusal.
+    """
     unknown = sorted(set(options) - set(record.options))
     if unknown:
         accepted = ", ".join(record.options) or "none"
@@ -118,49 +135,56 @@ def _check_options(record: LobeMethod, options: dict) -> None:
             f"method {record.name!r} does not accept option(s) {', '.join(unknown)}; "
             f"accepted options: {accepted}"
         )
+    for key, value in options.items():
+        if not isinstance(value, _OPTION_TYPES):
+            raise ValueError(
+                f"option {key} = {short_repr(value)} of method {record.name!r} must be a "
+                f"number, a string or None, not {type(value).__name__}"
+            )
+    return tuple(sorted((key, type(value), value) for key, value in options.items()))
 
 
 @lru_cache(maxsize=4096)
 def _prepare_cached(name: str, n: float, frozen_options: tuple) -> Prepared:
-    return METHODS[name].prepare(n, **dict(frozen_options))
+    return METHODS[name].prepare(n, **{key: value for key, _, value in frozen_options})
 
 
 def prepare(method: str, n, **options) -> Prepared:
     """Validate ``method``, ``n`` and ``options`` and return the method made ready for ``n``.
 
     The result is cached: fitted parameters are looked up (or fitted) once per
-    ``(method, n, options)``.
+    ``(method, n, options)``, the options keyed by value and type; the cached
+    :class:`Prepared` is immutable, so no caller can change what the next one gets.
     """
-    record = get_method(method)
+    record = METHODS[canonical_name(method)]
     low, high = record.n_range
     value = validate_exponent(n)
     if not low <= value <= high:
         raise ValueError(
-            f"specular exponent n = {n!r} is outside the range [{low:g}, {high:g}] "
+            f"specular exponent n = {short_repr(n)} is outside the range [{low:g}, {high:g}] "
             f"of method {record.name!r}"
         )
-    _check_options(record, options)
-    try:
-        frozen = tuple(sorted(options.items()))
-        hash(frozen)
-    except TypeError:
-        raise ValueError(f"options must be scalars or strings, got {options!r}") from None
+    frozen = _frozen_options(record, options) if options else ()
     return _prepare_cached(record.name, value, frozen)
 
 
-def specular(t, n, method: str = "pow2-schlick", *, backend: str = "auto", **options):
+def specular(
+    t, n, method: str = "pow2-schlick", *, backend: str = "auto", out=None, **options
+):
     r"""The specular lobe $\approx t^n$ of ``method``, for $t = N \cdot H$.
 
     Parameters
     ----------
     t
-        Cosines, any shape; float32 and float64 keep their dtype (float16 is computed in
-        float32 and returned as float16, integers become float64). A negative $N \cdot H$
-        gives 0 (the half vector is below the surface: no highlight), and so does NaN, so a
-        bad normal never poisons an image; values above 1 (+inf included) give the peak.
-        ``t = 0`` itself gives the method's value there, which is 0 for ``exact`` but not for
-        lobes that have not ended by then at small ``n`` (``lyon``, ``kuijk-blake``,
-        ``power-angle``, ``pow2-linear``) nor for ``taylor``, whose series has risen again.
+        Cosines, any shape: real numbers (booleans and integers included) or arrays of
+        them. float32 and float64 keep their dtype whatever their byte order, and come back
+        in native order; float16 is computed in float32 and returned as float16; integers,
+        booleans and Python numbers become float64. A negative $N \cdot H$ gives 0 (the half
+        vector is below the surface: no highlight), and so does NaN, so a bad normal never
+        poisons an image; values above 1 (+inf included) give the peak. ``t = 0`` itself
+        gives the method's value there, which is 0 for ``exact`` but not for lobes that have
+        not ended by then at small ``n`` (``lyon``, ``kuijk-blake``, ``power-angle``,
+        ``pow2-linear``) nor for ``taylor``, whose series has risen again.
     n
         Specular exponent, finite, in [1, 1024] (the ``lut`` method: [1, 256]).
     method
@@ -168,43 +192,105 @@ def specular(t, n, method: str = "pow2-schlick", *, backend: str = "auto", **opt
     backend
         ``"numpy"``, ``"numba"`` (a compiled, parallel kernel of the same formula) or
         ``"auto"``: numba when it is installed and ``t`` has at least 32768 values.
+    out
+        Optional array to write the lobe into, for callers that reuse a buffer: a writable,
+        C-contiguous numpy array of ``t``'s shape and of the output dtype (see ``t``), which
+        is returned. It may be ``t`` itself, but may not overlap it otherwise.
     **options
         The method's own options (see ``get_method(method).options``).
 
     Returns
     -------
     numpy.ndarray or numpy scalar
-        The lobe, same shape and dtype as ``t``, in [0, 1].
+        The lobe, same shape and dtype as ``t``, in [0, 1]: a new array that owns its data,
+        made by the kernel itself (no copy), or ``out``; a numpy scalar for a scalar ``t``
+        without ``out``.
 
     Raises
     ------
     ValueError
         For an unknown method or option, an invalid option value, an ``n`` outside the
-        range, or a complex ``t``.
+        range, a ``t`` that is not real (complex, ``None``, strings, bytes, datetimes,
+        timedeltas, other objects, masked arrays), or an unsuitable ``out``.
     """
     if backend not in BACKENDS:
-        raise ValueError(f"unknown backend {backend!r}; valid backends are: {', '.join(BACKENDS)}")
+        raise ValueError(
+            f"unknown backend {short_repr(backend)}; valid backends are: {', '.join(BACKENDS)}"
+        )
     prepared = prepare(method, n, **options)
     array, out_dtype, scalar = as_cosine_array(t)
+    if out is not None:
+        _check_out(out, array, out_dtype)
     if backend == "auto":
         from .. import compiled
 
         backend = (
             "numba"
-            if compiled.numba_available() and array.size >= AUTO_NUMBA_MIN_SIZE
+            if array.size >= AUTO_NUMBA_MIN_SIZE and compiled.numba_available()
             else "numpy"
         )
     if backend == "numba":
         from .. import compiled
 
+        if out is not None and out.dtype == array.dtype:
+            return compiled.evaluate(prepared, array, out)
         result = compiled.evaluate(prepared, array)
     else:
-        with np.errstate(all="ignore"):
-            result = prepared.formula(clamp_cosine(array), *prepared.args)
-        result = np.broadcast_to(np.asarray(result), array.shape)
-        # Rounding can put a quotient an ulp above 1; no NaN can come out, see above.
-        result = np.where(array >= 0.0, np.clip(result, 0.0, 1.0), 0.0)
-    result = np.asarray(result, dtype=out_dtype)
+        result = _evaluate_numpy(prepared, array, out if out is not None and
+                                 out.dtype == array.dtype else None)
+        if result is out:
+            return out
+    if out is not None:  # float16: computed in float32, rounded into out
+        np.copyto(out, result, casting="same_kind")
+        return out
+    if result.dtype != out_dtype:
+        result = result.astype(out_dtype)
     if scalar:
-        return out_dtype.type(result.reshape(()))
-    return result.copy() if not result.flags.writeable or not result.flags.owndata else result
+        return result[()]
+    return result
+
+
+def _evaluate_numpy(prepared: Prepared, array: np.ndarray, out: np.ndarray | None):
+    """The numpy path: the formula on the clamped cosines, clamped to [0, 1], 0 where ``t``
+    is negative or NaN; written into ``out`` where given, else into a new array."""
+    with np.errstate(all="ignore"):
+        result = np.asarray(prepared.formula(clamp_cosine(array), *prepared.args))
+    if out is None:
+        if result.shape != array.shape or not result.flags.writeable or (
+            result.dtype != array.dtype
+        ):
+            result = np.array(np.broadcast_to(result, array.shape), dtype=array.dtype)
+        out = result
+    # Rounding can put a quotient an ulp above 1; no accepted option makes a NaN (see the
+    # ranges of each method's options).
+    np.maximum(result, 0.0, out=out)
+    np.minimum(out, 1.0, out=out)
+    unlit = ~(array >= 0.0)  # negative or NaN
+    if unlit.any():
+        out[unlit] = 0.0
+    return out
+
+
+def _check_out(out, array: np.ndarray, out_dtype: np.dtype) -> None:
+    """Refuse an ``out`` that is not a writable, C-contiguous array of ``t``'s shape and of the
+    output dtype, or that overlaps ``t`` without being it."""
+    if type(out) is not np.ndarray:
+        raise ValueError(f"out must be a numpy array, not {type(out).__name__}")
+    if out.shape != array.shape:
+        raise ValueError(f"out has shape {out.shape}; t has shape {array.shape}")
+    if out.dtype != out_dtype:
+        raise ValueError(
+            f"out has dtype {out.dtype}; the lobe of this t is {out_dtype} (native byte order)"
+        )
+    if not out.flags.c_contiguous:
+        raise ValueError("out must be C-contiguous")
+    if not out.flags.writeable:
+        raise ValueError("out is read-only")
+    if out is not array and np.may_share_memory(out, array):
+        same = (
+            out.__array_interface__["data"][0] == array.__array_interface__["data"][0]
+            and out.strides == array.strides
+            and out.dtype == array.dtype
+        )
+        if not same:
+            raise ValueError("out overlaps t without being it")

@@ -3,7 +3,40 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from types import MappingProxyType
+from typing import Any, Callable, Mapping
+
+import numpy as np
+
+
+def frozen_value(value):
+    """``value`` made immutable: lists and tuples become tuples of frozen values, dicts
+    read-only mappings, arrays read-only (a copy where the array may be written by its
+    owner); scalars and strings as they are."""
+    if isinstance(value, (list, tuple)):
+        return tuple(frozen_value(item) for item in value)
+    if isinstance(value, Mapping):
+        return MappingProxyType({key: frozen_value(item) for key, item in value.items()})
+    if isinstance(value, np.ndarray):
+        if value.flags.writeable or (
+            isinstance(value.base, np.ndarray) and value.base.flags.writeable
+        ):
+            value = value.copy()
+            value.setflags(write=False)
+        return value
+    return value
+
+
+def thawed_value(value):
+    """A fresh, mutable copy of a :func:`frozen_value`: tuples become lists, read-only
+    mappings dicts, arrays writable copies."""
+    if isinstance(value, (list, tuple)):
+        return [thawed_value(item) for item in value]
+    if isinstance(value, Mapping):
+        return {key: thawed_value(item) for key, item in value.items()}
+    if isinstance(value, np.ndarray):
+        return value.copy()
+    return value
 
 
 @dataclass(frozen=True)
@@ -14,11 +47,23 @@ class Prepared:
     or :class:`specshade._ops.OpCounter`); ``args`` are the per-``n`` constants, all Python
     scalars, tuples of them, or numpy arrays (tables); ``params`` is the public view of the
     parameters (what :func:`specshade.fit` reports).
+
+    A prepared method is cached and shared by every caller, so it is immutable all the way
+    down: ``args`` is a tuple of scalars, tuples and read-only arrays, ``params`` a read-only
+    mapping whose lists are stored as tuples (:func:`specshade.fit` hands out a fresh,
+    mutable copy).
     """
 
     formula: Callable[..., Any]
     args: tuple
-    params: dict
+    params: Mapping
+    # The compiled kernel and its constants per dtype, made on first use by
+    # :func:`specshade.compiled.kernel_call`; not part of the value.
+    compiled_calls: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        object.__setattr__(self, "args", frozen_value(tuple(self.args)))
+        object.__setattr__(self, "params", frozen_value(dict(self.params)))
 
 
 @dataclass(frozen=True)

@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+import math
+import numbers
+
 import numpy as np
 
 from .._ops import jitable, literal, where_less
+from .._validation import real_as_float, short_repr
 
 
 @jitable
@@ -97,26 +101,66 @@ def clip_unit(y):
 
 
 def check_integer_option(name: str, value, low: int, high: int) -> int:
-    """Validate an integer option such as a number of squarings."""
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        if isinstance(value, float) and value.is_integer():
-            value = int(value)
-        else:
-            raise ValueError(f"option {name} = {value!r} must be an integer in [{low}, {high}]")
-    value = int(value)
+    """Validate an integer option such as a number of squarings; a float of integral value
+    counts as that integer, a boolean does not."""
+    if isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_)):
+        value = int(value)
+    elif isinstance(value, (float, np.floating)) and math.isfinite(value) and (
+        float(value).is_integer()
+    ):
+        value = int(value)
+    else:
+        raise ValueError(
+            f"option {name} = {short_repr(value)} must be an integer in [{low}, {high}]"
+        )
     if not low <= value <= high:
-        raise ValueError(f"option {name} = {value!r} is outside [{low}, {high}]")
+        raise ValueError(f"option {name} = {short_repr(value)} is outside [{low}, {high}]")
     return value
 
 
-def check_positive_float(name: str, value, low: float = 0.0, high: float = float("inf")) -> float:
-    """Validate a real option strictly above ``low`` and at most ``high``."""
-    if isinstance(value, bool):
-        raise ValueError(f"option {name} = {value!r} must be a real number")
-    try:
-        result = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"option {name} = {value!r} must be a real number") from None
-    if not np.isfinite(result) or not (low < result <= high):
-        raise ValueError(f"option {name} = {value!r} must be finite and in ({low:g}, {high:g}]")
+def check_real_option(
+    name: str, value, low: float, high: float, low_open: bool = False
+) -> float:
+    """Validate a real option in ``[low, high]`` (``(low, high]`` with ``low_open``).
+
+    Booleans, strings and other non-numbers are refused, and so are NaN and infinities; an
+    integer too large for a float is out of range, not an ``OverflowError``.
+    """
+    interval = f"{'(' if low_open else '['}{low:g}, {high:g}]"
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise ValueError(
+            f"option {name} = {short_repr(value)} must be a real number in {interval}"
+        )
+    result = real_as_float(value)
+    inside = (low < result if low_open else low <= result) and result <= high
+    if not inside:  # NaN is never inside
+        raise ValueError(f"option {name} = {short_repr(value)} must be finite and in {interval}")
     return result
+
+
+def check_positive_float(name: str, value, low: float = 0.0, high: float = float("inf")) -> float:
+    """Validate a real option strictly above ``low`` and at most ``high`` (finite)."""
+    result = check_real_option(name, value, low, high, low_open=True)
+    if not math.isfinite(result):
+        raise ValueError(f"option {name} = {short_repr(value)} must be finite and in "
+                         f"({low:g}, {high:g}]")
+    return result
+
+
+# The range of a fitted or given lobe parameter (``a`` of ``scaled-schlick``, ``k`` of
+# ``pow2-schlick`` and ``pow2-linear``). Every backend evaluates these forms in float32 on
+# float32 input, with the constant rounded to float32:
+# - above 2^-23 (1.2e-7), float32's ``k - 1`` is above -1, so Schlick's denominator
+#   ``1 + (k - 1)(1 - t)`` stays at or above 2^-23 and ``t = 0`` gives 0, never 0/0;
+# - below float32's largest number (3.4e38), ``k (1 - t)`` stays finite, so ``t = 1`` gives 1,
+#   never inf * 0.
+# The bounds keep a margin from both; fitted values lie far inside (about 1e-4 to 1e12 for
+# every n, j and accepted epicenter).
+PARAMETER_MIN = 1e-6
+PARAMETER_MAX = 1e30
+
+
+def check_lobe_parameter(name: str, value) -> float:
+    """Validate ``a`` or ``k`` of the Schlick and pow2 forms: a real in
+    [:data:`PARAMETER_MIN`, :data:`PARAMETER_MAX`]."""
+    return check_real_option(name, value, PARAMETER_MIN, PARAMETER_MAX)

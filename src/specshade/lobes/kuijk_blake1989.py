@@ -36,6 +36,7 @@ import numpy as np
 
 from ._base import LobeMethod, Prepared
 from .._ops import where_less
+from .._validation import short_repr
 
 CONSTANTS = ("corrected", "printed")
 
@@ -67,7 +68,9 @@ def kuijk_blake_formula(t, a, inner, outer, b):
 
 def _prepare(n: float, constants: str = "corrected") -> Prepared:
     if constants not in CONSTANTS:
-        raise ValueError(f"option constants = {constants!r} must be one of {', '.join(CONSTANTS)}")
+        raise ValueError(
+            f"option constants = {short_repr(constants)} must be one of {', '.join(CONSTANTS)}"
+        )
     a, b = kuijk_blake_constants(n, constants)
     inner = 1.0 / (a * b)
     # With the printed (swapped) pair b < a: the far piece is never reached for alpha < a and

@@ -27,6 +27,7 @@ import numpy as np
 from ._base import LobeMethod, Prepared
 from ._forms import check_integer_option
 from .._ops import gather
+from .._validation import short_repr
 
 N_LOW = 1.0
 N_HIGH = 256.0
@@ -100,7 +101,8 @@ def _prepare(n: float, samples: int = 1024, interpolation: str = "linear") -> Pr
     samples = check_integer_option("samples", samples, 2, MAX_SAMPLES)
     if interpolation not in INTERPOLATIONS:
         raise ValueError(
-            f"option interpolation = {interpolation!r} must be one of {', '.join(INTERPOLATIONS)}"
+            f"option interpolation = {short_repr(interpolation)} must be one of "
+            f"{', '.join(INTERPOLATIONS)}"
         )
     formula = lut_linear_formula if interpolation == "linear" else lut_nearest_formula
     return Prepared(

@@ -2,8 +2,8 @@ r"""Lyon's shape with a fitted slope: $\max(0, 1 - k(1 - t))^{2^j}$.
 
 Lyon (1993) uses the slope $n/2^j$; here $k = k^*(n, j)$ is the minimax fit of the relative
 error on the epicenter instead. No division: one multiplication and two additions for the
-base, one comparison for the clamp, and $j$ squarings. Same ``squarings`` policy as
-``pow2-schlick``.
+base, one comparison for the clamp, and $j$ squarings. Same ``squarings`` policy and the
+same ranges of ``k`` ([1e-6, 1e30]) and ``epicenter`` ([1e-10, 1)) as ``pow2-schlick``.
 
 Notes
 -----

@@ -15,6 +15,10 @@ Policy for $j$ when ``squarings`` is not given: the smallest $j \le$ ``max_squar
 (default 5) whose fitted error is at most ``target_error`` (default 1/255, one step of an
 8-bit display at full intensity); where none reaches it, the $j$ with the smallest error.
 
+A given ``k`` (with ``squarings``) must lie in [1e-6, 1e30], where float32 keeps the quotient
+free of 0/0 and inf * 0 (see ``check_lobe_parameter`` in ``_forms``); ``epicenter`` in
+[1e-10, 1).
+
 Notes
 -----
 The paper's typeset formula, its rule for $a$ and its 3.2 % figure were lost; this is the
@@ -31,6 +35,7 @@ from __future__ import annotations
 from ._base import LobeMethod, Prepared
 from ._forms import (
     check_integer_option,
+    check_lobe_parameter,
     check_positive_float,
     pow2_schlick_form,
     squaring_floor,
@@ -55,7 +60,7 @@ def prepare_pow2(name, n, k, squarings, target_error, max_squarings, epicenter):
     squarings = check_integer_option("squarings", squarings, 0, MAX_SQUARINGS)
     if k is None:
         k = fitted_parameter(name, n, squarings, epicenter)
-    k = check_positive_float("k", k)
+    k = check_lobe_parameter("k", k)
     return k, squarings
 
 

@@ -29,6 +29,7 @@ import numpy as np
 from ._base import LobeMethod, Prepared
 from ._forms import square_repeatedly, squaring_floor
 from .._ops import literal, where_less
+from .._validation import short_repr
 
 HALF_PI = 0.5 * math.pi
 MAX_K = 1024
@@ -59,7 +60,7 @@ def _prepare(n: float, k: int | None = None) -> Prepared:
     if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 1 or k > MAX_K or (
         int(k) & (int(k) - 1)
     ):
-        raise ValueError(f"option k = {k!r} must be a power of two in [1, {MAX_K}]")
+        raise ValueError(f"option k = {short_repr(k)} must be a power of two in [1, {MAX_K}]")
     k = int(k)
     squarings = k.bit_length() - 1
     return Prepared(

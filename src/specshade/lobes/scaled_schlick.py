@@ -4,7 +4,9 @@ $$D_3(t) = \frac{t}{a - a t + t},$$
 
 with $a = a^*(n)$ the minimax fit of the relative error on the highlight's epicenter
 ($t^n \ge 0.6$). For $a = n$ it is Schlick's formula; the fit gives $a^*/n$ between about
-1 and 1.25. One multiplication, two additions, one division.
+1 and 1.25. One multiplication, two additions, one division. A given ``a`` must lie in
+[1e-6, 1e30], where float32 keeps the quotient free of 0/0 and inf * 0 (see
+``check_lobe_parameter`` in ``_forms``); ``epicenter`` in [1e-10, 1).
 
 Notes
 -----
@@ -21,7 +23,7 @@ The source paper, formula (3); Schlick (1994).
 from __future__ import annotations
 
 from ._base import LobeMethod, Prepared
-from ._forms import check_positive_float, schlick_quotient
+from ._forms import check_lobe_parameter, schlick_quotient
 from .._validation import validate_epicenter
 
 
@@ -31,7 +33,7 @@ def _prepare(n: float, a: float | None = None, epicenter: float = 0.6) -> Prepar
         from ..fitting.tables import fitted_parameter
 
         a = fitted_parameter("scaled-schlick", n, None, epicenter)
-    a = check_positive_float("a", a)
+    a = check_lobe_parameter("a", a)
     return Prepared(schlick_quotient, (a - 1.0,), {"a": a})
 
 
