@@ -277,6 +277,17 @@ def test_a_fifo_is_written_through_to_its_reader(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["pipe"]
 
 
+def test_dev_stdout_writes_into_the_pipe_it_names():
+    import subprocess
+    import sys
+
+    code = "from specshade._files import write_text; write_text('/dev/stdout', 'through')"
+    result = subprocess.run([sys.executable, "-c", code], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout == "through"
+
+
 def test_a_symlink_to_a_device_writes_through(tmp_path):
     link = tmp_path / "out.png"
     link.symlink_to("/dev/null")

@@ -105,22 +105,27 @@ def _refusal(path: Path, mode: int) -> OSError:
 
 
 def _resolve(path: Path) -> tuple[Path, bool]:
-    """The file to write for ``path`` (symbolic links followed) and whether it is a stream
-    (character device or FIFO) to write through; refuse anything else that exists."""
+    """The file to write for ``path`` and whether it is a stream (character device or FIFO)
+    to write through; refuse anything else that exists."""
+    try:
+        mode = os.stat(path).st_mode  # through every link
+    except FileNotFoundError:
+        mode = None
+    except OSError as error:
+        raise _named(error, path) from None
+    if mode is not None and (stat.S_ISCHR(mode) or stat.S_ISFIFO(mode)):
+        # Opened by the name given: a link such as /dev/stdout may name no real path.
+        return path, True
+    if mode is not None and not stat.S_ISREG(mode):
+        raise _refusal(path, mode)
+    # A regular file, or none yet: the rename must happen where the links lead.
     target = Path(os.path.realpath(path))
     try:
-        mode = os.lstat(target).st_mode
+        if stat.S_ISLNK(os.lstat(target).st_mode):  # realpath stops at a loop
+            raise OSError(errno.ELOOP, os.strerror(errno.ELOOP), str(path))
     except FileNotFoundError:
-        return target, False
-    except OSError as error:
-        raise _named(error, path, target) from None
-    if stat.S_ISLNK(mode):  # realpath stops at a loop
-        raise OSError(errno.ELOOP, os.strerror(errno.ELOOP), str(path))
-    if stat.S_ISREG(mode):
-        return target, False
-    if stat.S_ISCHR(mode) or stat.S_ISFIFO(mode):
-        return target, True
-    raise _refusal(path, mode)
+        pass
+    return target, False
 
 
 def _missing_folders(path: Path, folder: Path) -> list[Path]:
