@@ -64,7 +64,11 @@ def test_render_fails_leaving_no_file_and_no_folder(tmp_path, args, needle):
 
 @pytest.mark.parametrize(
     "args",
-    [["--option", "squarings=-1"], ["--size", "0x10"], ["--method", "lut", "--option", "samples=1"]],
+    [
+        ["--option", "squarings=-1"],
+        ["--size", "0x10"],
+        ["--method", "lut", "--option", "samples=1"],
+    ],
 )
 def test_render_checks_every_argument_before_loading_the_scene(tmp_path, monkeypatch, args):
     import specshade.render.pipeline as pipeline

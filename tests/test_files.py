@@ -362,7 +362,12 @@ def test_json_is_plain_and_has_no_nan(tmp_path):
         "scalars": (np.float32(0.25), np.int16(-2), np.bool_(False)),
         "nonfinite": [float("nan"), np.float64("inf"), -np.inf],
     }
-    expected = {"1": [0, 1, 2], "mapping": {"k": 2.0}, "scalars": [0.25, -2, False], "nonfinite": [None] * 3}
+    expected = {
+        "1": [0, 1, 2],
+        "mapping": {"k": 2.0},
+        "scalars": [0.25, -2, False],
+        "nonfinite": [None] * 3,
+    }
     assert jsonable(value) == expected
     path = write_json(tmp_path / "v.json", value)
     assert json.loads(path.read_text()) == expected

@@ -20,8 +20,9 @@ import numpy as np
 
 def jsonable(value):
     """``value`` in plain JSON types: numpy arrays and scalars made Python lists and numbers,
-    mappings made dicts, tuples made lists, keys made strings, and non-finite floats made ``None`` (JSON has no
-    NaN or infinity). Anything else is left as it is, for :func:`json.dumps` to judge."""
+    mappings made dicts, tuples made lists, keys made strings, and non-finite floats made
+    ``None`` (JSON has no NaN or infinity). Anything else is left as it is, for
+    :func:`json.dumps` to judge."""
     if isinstance(value, Mapping):
         return {str(key): jsonable(item) for key, item in value.items()}
     if isinstance(value, (list, tuple)):
