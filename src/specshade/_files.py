@@ -13,7 +13,9 @@ nothing, or a regular file
     the write fails.
 a symbolic link
     Followed to the end of its chain: the file it points at is replaced as above, and the
-    link stays a link. A dangling link creates the file it names, as :func:`open` would.
+    link stays a link. A dangling link creates the file it names, as :func:`open` would; a
+    link to a device or FIFO writes through it, opened by the link's name (``/dev/stdout``
+    names a pipe that has no path of its own).
 a character device or a FIFO
     Written through, in place (``/dev/null``, ``/dev/stdout``, a named pipe): such a file
     cannot be replaced by a regular one, and a stream has no half-written state to hide.
