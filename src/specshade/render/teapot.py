@@ -2,9 +2,10 @@ r"""The Utah teapot, tessellated from Martin Newell's Bézier patches.
 
 Newell's teapot is 32 bicubic Bézier patches over 306 control points: the rim (patches 1-4),
 the body (5-12), the handle (13-16), the spout (17-20), the lid (21-28) and the bottom
-(29-32) that Frank Crow added. :data:`CONTROL_POINTS` and :data:`PATCHES` are that published
-data set (indices 1-based, as published, z up, the teapot's height 3.15), in the form Crow
-distributed it.
+(29-32), which Newell's first version lacked and the distributed data set added.
+:data:`CONTROL_POINTS` and :data:`PATCHES` are that published data set, as it has been
+passed around since the 1980s (indices 1-based as published, z up, the teapot's height
+3.15); Crow tells its history.
 
 A patch with control points $P_{rc}$ (row $r$, column $c$ of its 16 indices) is
 
@@ -41,9 +42,10 @@ Orientation
 -----------
 With $u$ along a patch's columns and $v$ along its rows, $\partial S/\partial u \times
 \partial S/\partial v$ points out of the teapot on all 32 patches of this data set, the
-bottom included (its normal at the centre is $-z$); the tests check it on every part, and
-that neighbouring triangles agree on their shared edges. Triangles are counter-clockwise
-seen from outside.
+bottom included (its normal at the centre is $-z$). The tests check it on the body, lid,
+bottom, handle and spout, and that neighbouring triangles agree on their shared edges, which
+carries it to the rim and the spout's lip. Triangles are counter-clockwise seen from
+outside.
 
 The mesh is converted to the renderer's y-up convention: data $(x, y, z)$ becomes
 $(x, z, -y)$, a rotation, so the spout points along $+x$ and the lid along $+y$, as in the
