@@ -469,10 +469,14 @@ class TestNoCopyAndOut:
         np.testing.assert_array_equal(out, expected)
 
     @pytest.mark.parametrize("backend", ["numpy", "numba"])
-    def test_out_may_be_t_itself(self, backend):
-        t = np.linspace(-0.5, 1.5, 101, dtype=np.float32)
-        expected = specular(t, 8, "schlick", backend=backend)
-        assert specular(t, 8, "schlick", backend=backend, out=t) is t
+    @pytest.mark.parametrize("dtype", [np.float32, np.float64])
+    def test_out_may_be_t_itself(self, method, backend, dtype):
+        # Negative and NaN cosines must still give 0 where t itself is overwritten (lyon,
+        # taylor and others are not 0 at t = 0).
+        t = np.concatenate([np.linspace(-0.5, 1.5, 101), [np.nan, -np.inf, np.inf, -0.0]])
+        t = t.astype(dtype)
+        expected = specular(t, 1, method, backend=backend)
+        assert specular(t, 1, method, backend=backend, out=t) is t
         np.testing.assert_array_equal(t, expected)
 
     @pytest.mark.parametrize("backend", ["numpy", "numba"])

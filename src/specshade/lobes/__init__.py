@@ -253,6 +253,7 @@ def specular(
 def _evaluate_numpy(prepared: Prepared, array: np.ndarray, out: np.ndarray | None):
     """The numpy path: the formula on the clamped cosines, clamped to [0, 1], 0 where ``t``
     is negative or NaN; written into ``out`` where given, else into a new array."""
+    unlit = ~(array >= 0.0)  # negative or NaN; taken before out (which may be t) is written
     with np.errstate(all="ignore"):
         result = np.asarray(prepared.formula(clamp_cosine(array), *prepared.args))
     if out is None:
@@ -265,7 +266,6 @@ def _evaluate_numpy(prepared: Prepared, array: np.ndarray, out: np.ndarray | Non
     # ranges of each method's options).
     np.maximum(result, 0.0, out=out)
     np.minimum(out, 1.0, out=out)
-    unlit = ~(array >= 0.0)  # negative or NaN
     if unlit.any():
         out[unlit] = 0.0
     return out
