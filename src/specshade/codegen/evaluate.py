@@ -11,13 +11,15 @@ each transcendental function is off by at most a stated amount, as another libra
 from __future__ import annotations
 
 import itertools
+import math
 from typing import Callable
 
 import numpy as np
 
 from .trace import COMPARISONS, Graph, Node
 
-__all__ = ["envelope", "evaluate", "fma_float32", "ulp_distance"]
+__all__ = ["envelope", "evaluate", "fma_float32", "move_by_ulps", "ulp_distance",
+           "ulp_envelope"]
 
 _COMPARE = {"<": np.less, "<=": np.less_equal, ">": np.greater, ">=": np.greater_equal}
 assert set(_COMPARE) == set(COMPARISONS)
@@ -125,6 +127,46 @@ def envelope(
 
 
 _TRANSCENDENTAL = ("arccos", "cos", "sin", "arctan", "exp", "exp2", "log", "log2", "power")
+
+
+def _ordered(x: np.ndarray) -> np.ndarray:
+    """float32 as integers in the order of their values (-0.0 and +0.0 both 0)."""
+    bits = np.ascontiguousarray(x, dtype=np.float32).view(np.int32).astype(np.int64)
+    return np.where(bits < 0, -(bits & 0x7FFFFFFF), bits)
+
+
+def move_by_ulps(x, steps: int) -> np.ndarray:
+    """``x`` moved by ``steps`` float32 numbers (up for positive ``steps``); infinities and
+    NaN stay where they are."""
+    x = np.ascontiguousarray(x, dtype=np.float32)
+    moved = _ordered(x) + int(steps)
+    bits = np.where(moved < 0, (-moved) | 0x80000000, moved).astype(np.uint32)
+    return np.where(np.isfinite(x), bits.view(np.float32), x)
+
+
+def ulp_envelope(graph: Graph, t, ulps: dict) -> tuple[np.ndarray, np.ndarray]:
+    """The smallest and largest output when each node of ``ulps`` may be off by any whole
+    number of float32 steps up to ``ulps[node]``, every combination tried.
+
+    Where another implementation computes those nodes within that many ulps of numpy's and
+    every other node with the same correctly rounded operations, its output is one of the
+    values tried: the bound is exact, whatever rounding does downstream.
+    """
+    nodes = list(ulps)
+    ranges = [range(-int(ulps[node]), int(ulps[node]) + 1) for node in nodes]
+    if math.prod(len(r) for r in ranges) > 512:
+        raise ValueError("more than 512 combinations of ulp steps")
+    low = high = None
+    for steps in itertools.product(*ranges):
+        errors = {
+            node: (lambda value, operands, step=step:
+                   move_by_ulps(value, step).astype(np.float64) - value.astype(np.float64))
+            for node, step in zip(nodes, steps)
+        }
+        moved = evaluate(graph, t, errors=errors)
+        low = moved if low is None else np.fmin(low, moved)
+        high = moved if high is None else np.fmax(high, moved)
+    return low, high
 
 
 def ulp_distance(a, b) -> np.ndarray:
