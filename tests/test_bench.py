@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import time
 
 import numpy as np
 import pytest
@@ -243,3 +244,13 @@ def test_cli_bench_refuses_a_bad_frame_size_before_any_timing(monkeypatch, capsy
     assert main(["bench", "--quick", "--frame-size", frame_size]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("specshade: error:") and frame_size in err[0]
+
+
+def test_time_alternating_runs_more_rounds_within_its_budget():
+    from specshade.bench.kernels import time_alternating
+
+    _, rounds = time_alternating([lambda: None, lambda: None], 10, 3, budget=0.05,
+                                 max_rounds=40)
+    assert [len(r) for r in rounds] == [40, 40]  # short calls: the cap, not the budget
+    _, rounds = time_alternating([lambda: time.sleep(0.02)], 10, 2, budget=0.01)
+    assert len(rounds[0]) == 2  # long calls: the repeats asked for

@@ -24,7 +24,9 @@ in two pairs, each pair timed in alternation (so that both see the same machine)
 * ``specular(..., out=buffer)`` beside the bare kernel writing into a given array.
 
 ``public_vs_kernel`` and ``public_out_vs_kernel`` are the throughput of the public call over
-that of its kernel (1 is no overhead), the median of the per-round ratios.
+that of its kernel (1 is no overhead), the median of the per-round ratios over
+``public_rounds`` rounds: ``repeats`` or more, until the rounds have taken
+:data:`PAIR_BUDGET` seconds (at most 101; less below 2**20 values).
 """
 
 from __future__ import annotations
@@ -43,6 +45,10 @@ from ..lobes import method_names, prepare, specular
 DEFAULT_SIZE = 1 << 24
 QUICK_SIZE = 1 << 20
 DEFAULT_EXPONENTS = (64, 256)
+# Seconds of rounds, at least, behind each pair of public call and kernel (see
+# time_alternating): about 20 rounds of 2**20 values for the fast methods. Smaller sizes,
+# for quick checks, get a budget in proportion.
+PAIR_BUDGET = 1.0
 
 
 @dataclass(frozen=True)
@@ -72,9 +78,15 @@ def time_call(function, values: int, repeats: int) -> Timing:
     return Timing(float(np.median(samples)), samples[0], samples[-1], values)
 
 
-def time_alternating(functions, values: int, repeats: int) -> tuple[list, list]:
-    """Warm each of ``functions`` up once, then time ``repeats`` rounds calling each in turn
-    (in reverse order every other round, so that no function always runs after the same one).
+def time_alternating(
+    functions, values: int, repeats: int, budget: float = 0.0, max_rounds: int = 101
+) -> tuple[list, list]:
+    """Warm each of ``functions`` up once, then time rounds calling each in turn (in reverse
+    order every other round, so that no function always runs after the same one).
+
+    At least ``repeats`` rounds are run, and more while the rounds so far took less than
+    ``budget`` seconds, up to ``max_rounds``: short calls get enough rounds for a median
+    that a busy machine does not sway, long ones no more than ``repeats``.
 
     Returns the :class:`Timing` of each function and, per function, its per-round times.
     """
@@ -82,11 +94,16 @@ def time_alternating(functions, values: int, repeats: int) -> tuple[list, list]:
         function()
     rounds = [[] for _ in functions]
     order = list(range(len(functions)))
-    for round_index in range(repeats):
+    started = time.perf_counter()
+    round_index = 0
+    while round_index < repeats or (
+        round_index < max_rounds and time.perf_counter() - started < budget
+    ):
         for index in order if round_index % 2 == 0 else order[::-1]:
             start = time.perf_counter()
             functions[index]()
             rounds[index].append(time.perf_counter() - start)
+        round_index += 1
     timings = []
     for samples in rounds:
         ordered = sorted(samples)
@@ -225,6 +242,7 @@ def kernel_benchmark(
                 ],
                 t.size,
                 repeats,
+                budget=PAIR_BUDGET * min(1.0, size / QUICK_SIZE),
             )
             step(f"{method} compiled n={n}")
             records.append(
@@ -243,6 +261,7 @@ def kernel_benchmark(
                     "public_out": _timing_dict(public_out),
                     "public_vs_kernel": _paired_ratio(rounds[1], rounds[2]),
                     "public_out_vs_kernel": _paired_ratio(rounds[0], rounds[3]),
+                    "public_rounds": len(rounds[0]),
                 }
             )
     return {
