@@ -212,6 +212,12 @@ def specular(
         For an unknown method or option, an invalid option value, an ``n`` outside the
         range, a ``t`` that is not real (complex, ``None``, strings, bytes, datetimes,
         timedeltas, other objects, masked arrays), or an unsuitable ``out``.
+
+    Notes
+    -----
+    Safe to call from several threads at once, whatever numba's threading layer (see
+    :func:`specshade.compiled.run_parallel`). No accepted option value makes a NaN on either
+    backend: each method's checks keep its constants where float32 stays finite.
     """
     if backend not in BACKENDS:
         raise ValueError(
