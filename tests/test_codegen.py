@@ -16,9 +16,9 @@ What each check holds the emitted code to:
   turned into SPIR-V (glslang needs ES 3.10), ES 1.00 neither;
 * HLSL 5_0, 6_0: glslangValidator's HLSL front end to SPIR-V, spirv-val;
 * WGSL: a real compute pass through wgpu on Mesa's lavapipe (Vulkan on the CPU), 2**20
-  cosines per method (2**14 for ``lut``: lavapipe copies a run-time-indexed constant table
-  for each invocation), held to numpy within the envelope of the WGSL specification's
-  accuracy for division and each transcendental (:func:`wgsl_error`);
+  cosines per method, held to numpy within the envelope of the WGSL specification's
+  accuracy for division and each transcendental (:func:`wgsl_error`), plus a few ulps for
+  the simplifications WGSL lets a compiler make (it has no ``precise``);
 * Metal: no Metal compiler runs on Linux. The MSL is compiled as C++14 by g++ against
   stand-ins for the ``metal::`` functions and the ``constant`` address space written below,
   and run: that checks the syntax that MSL shares with C++, the names and arity of the
@@ -34,6 +34,7 @@ import re
 import shutil
 import subprocess
 import textwrap
+import time
 
 import numpy as np
 import pytest
@@ -521,7 +522,11 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
 }
 """
 LAVAPIPE_ICD = "/usr/share/vulkan/icd.d/lvp_icd.x86_64.json"
-WGSL_ROUNDING_SLACK = 2.0**-20
+# What the corners of the envelope leave out: float32 rounding downstream of the moved
+# values, and the simplifications a WGSL compiler may make since WGSL has no 'precise'
+# (lavapipe turns 1 - (1 - x) into x, pow2-linear at n = 1): a few ulps of 1, times 2**j
+# where j squarings follow (j <= 5 in these cases).
+WGSL_ROUNDING_SLACK = 2.0**-23 * 4 * 2**5
 
 
 def wgsl_error(node, value, operands):
@@ -533,6 +538,8 @@ def wgsl_error(node, value, operands):
     ulp = _ulps_of(value)
     if node.op == "divide":
         return 2.5 * ulp
+    if node.op == "sqrt":  # inherited from 1.0 / inverseSqrt(x): 2 ulps, then 2.5
+        return 5.0 * ulp
     if node.op == "arccos":
         return 4096.0 * ulp
     if node.op == "cos":
@@ -585,32 +592,38 @@ def _wgsl_run(wgpu, device, source: str, t: np.ndarray) -> np.ndarray:
     return np.frombuffer(device.queue.read_buffer(outputs), dtype=np.float32).copy()
 
 
-WGSL_CASES = [case for case in CASES if case[1] in (1, 7.5, 64, 256)]
+# lut with a table of 128 samples: lavapipe (LLVM 15) takes minutes to compile the default
+# 1024-entry constant array indexed at run time (243 s here; 9.5 s for 256 entries, 2.9 s
+# for 128), a cost of this driver's compiler, paid once per shader.
+def _wgsl_envelope(graph, t):
+    uncertain = [node for node in graph.nodes if node.op in TRANSCENDENTAL + ("divide", "sqrt")]
+    return envelope(graph, t, wgsl_error, uncertain)
+
+
+WGSL_CASES = [(method, n, {"samples": 128} if method == "lut" else {})
+              for method, n in CASES if n in (1, 7.5, 64, 256)]
 
 
 def test_wgsl_runs_on_lavapipe(wgpu_device):
     wgpu, device = wgpu_device
     large = cosines(1 << 20, seed=11)
     agreement = {}
-    for method, n in WGSL_CASES:
-        t = large if method != "lut" else large[: 1 << 14]
-        got = _wgsl_run(wgpu, device, shader_source(method, n, language="wgsl"), t)
-        graph = trace_method(method, n)
-        expected = _reference(method, n, t)
+    for method, n, options in WGSL_CASES:
+        t = large
+        started = time.perf_counter()
+        got = _wgsl_run(wgpu, device, shader_source(method, n, language="wgsl", **options), t)
+        graph = trace_method(method, n, **options)
+        expected = specshade.specular(t, n, method=method, backend="numpy", **options)
         differ = got.view(np.uint32) != expected.view(np.uint32)
         if not differ.any():
             agreement[(method, n)] = "bit-identical"
             continue
-        assert _has_transcendental(graph) or graph.count("divide"), (
-            f"{method} n={n}: + - * and selects are correctly rounded in WGSL, yet "
-            f"{differ.sum()} values differ")
         # NaN t: WGSL may assume there is none; lavapipe does not, and gives 0 (checked here).
         t, got, expected = t[differ], got[differ], expected[differ]
-        low, high = envelope(graph, t, wgsl_error, [
-            node for node in graph.nodes if node.op in TRANSCENDENTAL + ("divide",)])
-        # The corners leave out float32 rounding downstream, a few ulps of 1 at most.
-        _assert_inside(graph, got, expected, t, low, high, slack=WGSL_ROUNDING_SLACK)
-        agreement[(method, n)] = _agreement(differ.mean(), got, expected)
+        _assert_inside(graph, got, expected, t, *_wgsl_envelope(graph, t),
+                       slack=WGSL_ROUNDING_SLACK)
+        agreement[(method, n)] = _agreement(differ.mean(), got, expected) + (
+            f" [{time.perf_counter() - started:.1f} s]")
     print("\nWGSL on lavapipe: " + "; ".join(f"{m} {n:g}: {a}" for (m, n), a in agreement.items()))
 
 
@@ -673,3 +686,21 @@ def test_a_new_formula_compiles_everywhere(toy_method, tmp_path):
         path.write_text(METAL_STAND_INS + sources[("metal", None)])
         _run(["g++", "-std=c++14", "-fsyntax-only", "-Wall", "-Werror", "-x", "c++",
               path.name], tmp_path)
+
+
+def test_wgsl_fma_and_a_new_formula_run_on_lavapipe(toy_method, wgpu_device):
+    wgpu, device = wgpu_device
+    t = cosines(1 << 16, seed=5)
+    checks = [(toy_method, 3.0, False), ("chebyshev", 64, True), ("pow2-schlick", 64, True)]
+    for method, n, fma in checks:
+        source = shader_source(method, n, language="wgsl", fma=fma)
+        assert ("fma(" in source) == fma
+        got = _wgsl_run(wgpu, device, source, t)
+        graph = trace_method(method, n)
+        if fma:
+            graph = fuse_multiply_add(graph)
+        expected = evaluate(graph, t)
+        differ = got.view(np.uint32) != expected.view(np.uint32)
+        if differ.any():
+            _assert_inside(graph, got[differ], expected[differ], t[differ],
+                           *_wgsl_envelope(graph, t[differ]), slack=WGSL_ROUNDING_SLACK)
