@@ -23,6 +23,11 @@ def test_parse_size():
     for bad in ("640", "640x", "x480", "-1x5", "1.5x2", "axb"):
         with pytest.raises(Exception, match="WxH"):
             parse_size(bad)
+    assert parse_size("0008x0006") == (8, 6)
+    # Sides of thousands of digits: named as out of range, not as int()'s digit limit.
+    for bad, side in (("9" * 5000 + "x8", "width"), ("8x" + "1" * 10, "height")):
+        with pytest.raises(Exception, match=rf"image {side} of \d+ digits is outside \[1, 8192\]"):
+            parse_size(bad)
 
 
 def test_render_writes_the_library_image(tmp_path):

@@ -400,3 +400,13 @@ def test_a_full_device_at_out_is_an_error_and_stays_a_device(command):
     assert "space" in line.lower()
     after = os.stat("/dev/full")
     assert stat.S_ISCHR(after.st_mode) and after.st_rdev == before.st_rdev
+
+
+def test_the_cached_chebyshev_series_is_read_only():
+    """The run-time-n Chebyshev series is cached and shared: writing to it must fail, so that
+    no caller can change the code that later exports print."""
+    from specshade.glsl.fits import chebyshev_coefficient_fit
+
+    series = chebyshev_coefficient_fit().series
+    with pytest.raises(ValueError, match="read-only"):
+        series[0, 0] = 99.0

@@ -546,7 +546,17 @@ def parse_size(text: str) -> tuple[int, int]:
     match = _SIZE.fullmatch(text)
     if match is None:
         raise ArgumentError(f"size {text!r} is not of the form WxH, e.g. 640x480")
-    return int(match.group(1)), int(match.group(2))
+    from .render.pipeline import MAX_IMAGE_SIDE
+
+    sides = []
+    for name, digits in (("width", match.group(1)), ("height", match.group(2))):
+        digits = digits.lstrip("0") or "0"
+        if len(digits) > 9:  # far beyond any image side, and beyond int()'s digit limit
+            raise ArgumentError(
+                f"image {name} of {len(digits)} digits is outside [1, {MAX_IMAGE_SIDE}] pixels"
+            )
+        sides.append(int(digits))
+    return sides[0], sides[1]
 
 
 def parse_direction(text: str, option: str) -> tuple[float, float, float]:

@@ -187,6 +187,12 @@ class CoefficientFit:
     series: np.ndarray
     max_lobe_deviation: float
 
+    def __post_init__(self):
+        # Results are cached and shared: the caller gets a read-only copy of the series.
+        series = np.array(self.series, dtype=np.float64)
+        series.setflags(write=False)
+        object.__setattr__(self, "series", series)
+
     def power_coefficients(self, n: float) -> np.ndarray:
         """Power-basis coefficients in $x$, lowest degree first, at ``n``."""
         s_low, s_high = self.domain
