@@ -41,7 +41,7 @@ import pytest
 
 import specshade
 from specshade import lobes
-from specshade._ops import where_less
+from specshade._ops import gather, where_less
 from specshade.codegen import (
     DEFAULT_VERSIONS,
     LANGUAGES,
@@ -58,6 +58,7 @@ from specshade.codegen.evaluate import (
     ulp_distance,
     ulp_envelope,
 )
+from specshade.codegen.emit import emit, language_for
 from specshade.codegen.trace import TRANSCENDENTAL, fuse_multiply_add
 from specshade.lobes import LobeMethod, Prepared
 
@@ -179,8 +180,6 @@ def test_fma_float32_matches_exact_rationals():
 
 
 def test_trace_refuses_what_a_graph_cannot_hold():
-    t = np.float32
-
     def python_if(x):
         return x if x < 0.5 else 1.0 - x
 
@@ -209,22 +208,19 @@ def test_trace_refuses_what_a_graph_cannot_hold():
     ]:
         with pytest.raises(TraceError, match=words):
             trace(Prepared(formula, (), {}))
-    assert t  # numpy float32 constants are accepted:
+    # numpy float32 constants are float32 already: accepted.
     trace(Prepared(lambda x: x * np.float32(0.5), (), {}))
 
 
 def test_guards_are_proven_before_printing():
     negative_base = Prepared(lambda x: np.power(x - 0.5, 2.5), (), {})
     with pytest.raises(ValueError, match="base may be negative"):
-        from specshade.codegen.emit import emit, language_for
-
         emit(trace(negative_base), language_for("c"))
     zero_exponent = Prepared(lambda x: np.power(x, 0.0), (), {})
     with pytest.raises(ValueError, match="exponent may be 0"):
         emit(trace(zero_exponent), language_for("glsl"))
     table = np.linspace(0, 1, 4, dtype=np.float32)
-    outside = Prepared(lambda x, row: __import__("specshade")._ops.gather(row, np.floor(x * 4.0)),
-                       (table,), {})
+    outside = Prepared(lambda x, row: gather(row, np.floor(x * 4.0)), (table,), {})
     with pytest.raises(ValueError, match="outside the 4 entries"):
         emit(trace(outside), language_for("wgsl"))
 
@@ -704,3 +700,62 @@ def test_wgsl_fma_and_a_new_formula_run_on_lavapipe(toy_method, wgpu_device):
         if differ.any():
             _assert_inside(graph, got[differ], expected[differ], t[differ],
                            *_wgsl_envelope(graph, t[differ]), slack=WGSL_ROUNDING_SLACK)
+
+
+def every_function_formula(t, scale):
+    """Each ufunc a graph can hold that no registered method uses, in one formula."""
+    a = np.exp2(t * scale) + np.log2(t + 1.0) + np.rint(t * 4.0) * 0.25
+    b = np.arctan(t) + np.sin(t) + np.exp(t) * np.log(t + 2.0) + np.square(t)
+    c = np.reciprocal(t + 1.0) + np.fmax(t, 0.5) - np.fmin(t, 0.25) - t
+    return a * 0.0625 + b * 0.125 + c * 0.25
+
+
+def test_every_operation_compiles_in_every_language(tmp_path):
+    graph = trace(Prepared(every_function_formula, (0.5,), {}), method="every-function")
+    used = {node.op for node in graph.nodes}
+    assert {"exp2", "log2", "rint", "arctan", "sin", "exp", "log", "square", "reciprocal",
+            "fmax", "fmin"} <= used
+    sources = {}
+    for language in LANGUAGES:
+        for version in VERSIONS[language]:
+            target = language_for(language, version)
+            if (language, version) == ("glsl", "100"):
+                with pytest.raises(ValueError, match="roundEven"):
+                    emit(graph, target)
+                continue
+            sources[(language, version)] = emit(graph, target)
+    # Seven transcendental functions at once: too many for an exact envelope, so a loose
+    # comparison; it shows each is written as the function it is (sin for sin, ...).
+    t = COSINES
+    expected = evaluate(graph, t)
+    if _has("cc"):
+        run = _build([sources[("c", "c99")]], ["cc", "-std=c99", "-x", "c"], ".c", tmp_path)
+        np.testing.assert_allclose(run(0, t), expected, rtol=2e-6, atol=2e-7)
+    if _has("glslangValidator") and _has("spirv-val"):
+        for version in ("300 es", "330", "450"):
+            head, main = _GLSL_SHADER[version]
+            path = tmp_path / f"every{version.replace(' ', '')}.frag"
+            path.write_text(head + _renamed(sources[("glsl", version)], 0)
+                            + main.format(total="lobe_0(v_t)"))
+            _run(["glslangValidator", path.name], tmp_path)
+        (tmp_path / "every.hlsl").write_text(sources[("hlsl", "6_0")] + (
+            "\nfloat4 main(float t : TEXCOORD0) : SV_Target { return spec_lobe(t); }\n"))
+        _run(["glslangValidator", "-D", "-V", "-e", "main", "-S", "frag", "-o", "every.spv",
+              "every.hlsl"], tmp_path)
+        _run(["spirv-val", "every.spv"], tmp_path)
+    if _has("g++"):
+        metal = _build([sources[("metal", None)]], ["g++", "-std=c++14", "-x", "c++"],
+                       ".metal.cpp", tmp_path, prelude=METAL_STAND_INS)
+        np.testing.assert_allclose(metal(0, t), expected, rtol=2e-6, atol=2e-7)
+    try:
+        import wgpu  # noqa: F401
+    except ImportError:
+        return
+    import wgpu as gpu
+
+    adapter = gpu.gpu.request_adapter_sync(power_preference="high-performance")
+    if adapter is not None:
+        device = adapter.request_device_sync()
+        got = _wgsl_run(gpu, device, sources[("wgsl", None)], t)
+        # WGSL allows these functions errors of thousands of ulps: looser still.
+        np.testing.assert_allclose(got, expected, rtol=1e-3, atol=1e-4)

@@ -97,7 +97,6 @@ class Language:
     """How one target language writes each piece (subclasses override what differs)."""
 
     name = ""
-    float_type = "float"
     suffix = ""
     functions = {
         "arccos": "acos", "cos": "cos", "sin": "sin", "arctan": "atan", "sqrt": "sqrt",
@@ -284,7 +283,6 @@ class Metal(Language):
 
 class WGSL(Language):
     name = "wgsl"
-    float_type = "f32"
     functions = dict(Language.functions, rint="round")
 
     def select(self, condition, if_true, if_false):

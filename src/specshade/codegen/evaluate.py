@@ -16,7 +16,7 @@ from typing import Callable
 
 import numpy as np
 
-from .trace import COMPARISONS, Graph, Node
+from .trace import COMPARISONS, TRANSCENDENTAL, Graph, Node
 
 __all__ = ["envelope", "evaluate", "fma_float32", "move_by_ulps", "ulp_distance",
            "ulp_envelope"]
@@ -109,7 +109,7 @@ def envelope(
     bound it, up to the last rounding.
     """
     if nodes is None:
-        nodes = [node for node in graph.nodes if node.op in _TRANSCENDENTAL]
+        nodes = [node for node in graph.nodes if node.op in TRANSCENDENTAL]
     nodes = list(nodes)
     if len(nodes) > 6:
         raise ValueError(f"{len(nodes)} uncertain nodes: at most 6 combinations are tried")
@@ -124,9 +124,6 @@ def envelope(
         low = np.fmin(low, moved)
         high = np.fmax(high, moved)
     return low, high
-
-
-_TRANSCENDENTAL = ("arccos", "cos", "sin", "arctan", "exp", "exp2", "log", "log2", "power")
 
 
 def _ordered(x: np.ndarray) -> np.ndarray:

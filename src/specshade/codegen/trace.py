@@ -40,7 +40,6 @@ Examples
 
 from __future__ import annotations
 
-import math
 import numbers
 from dataclasses import dataclass, field
 from typing import Any
@@ -59,6 +58,7 @@ __all__ = [
     "Traced",
     "fuse_multiply_add",
     "trace",
+    "trace_method",
 ]
 
 # The ufuncs of specshade._ops.UFUNC_KINDS a graph can hold, by numpy's name. float_power
@@ -72,8 +72,6 @@ BINARY_UFUNCS = (
 )
 assert set(UNARY_UFUNCS + BINARY_UFUNCS) <= set(UFUNC_KINDS)
 
-# Operations on one value that do not round (their result is exact whatever the target).
-EXACT_UNARY = ("negative", "floor", "rint")
 TRANSCENDENTAL = ("arccos", "cos", "sin", "arctan", "exp", "exp2", "log", "log2", "power")
 
 # Every operation a node may have: the ufuncs above, and
