@@ -63,6 +63,11 @@ BAD_EXPONENTS = (
 METHOD_NAMES = st.sampled_from(METHODS)
 
 
+def value_id(value) -> str:
+    """A test id that is the same in every process (an object's repr holds its address)."""
+    return "object()" if type(value) is object else repr(value)[:30]
+
+
 def expected_dtype(dtype: np.dtype) -> np.dtype:
     """The documented output dtype: float16, float32 and float64 kept, the rest float64."""
     if dtype.kind == "f":
@@ -101,7 +106,7 @@ def test_huge_integer_cosines_are_real_numbers(method, value):
     assert float(result) == (peak(method, 16) if value > 0 else 0.0)
 
 
-@pytest.mark.parametrize("value", NON_NUMBERS, ids=repr)
+@pytest.mark.parametrize("value", NON_NUMBERS, ids=value_id)
 def test_non_numbers_are_refused(value):
     with pytest.raises(ValueError, match=r"\bt\b"):
         specular(value, 16, method="schlick")
@@ -173,7 +178,7 @@ def test_special_values_in_float32_arrays(method, data):
 # --------------------------------------------------------------------------- specular: n
 
 
-@pytest.mark.parametrize("n", BAD_EXPONENTS, ids=lambda v: repr(v)[:30])
+@pytest.mark.parametrize("n", BAD_EXPONENTS, ids=value_id)
 def test_bad_exponents_are_refused_by_every_entry_point(method, n):
     with pytest.raises(ValueError, match=r"\bn\b"):
         specular(0.5, n, method=method)
@@ -183,7 +188,7 @@ def test_bad_exponents_are_refused_by_every_entry_point(method, n):
         operation_counts(method, n)
 
 
-@pytest.mark.parametrize("n", BAD_EXPONENTS, ids=lambda v: repr(v)[:30])
+@pytest.mark.parametrize("n", BAD_EXPONENTS, ids=value_id)
 def test_bad_exponents_are_refused_by_inflection_point(n):
     with pytest.raises(ValueError, match=r"\bn\b"):
         inflection_point(n)
