@@ -8,6 +8,7 @@
 from __future__ import annotations
 
 from .analysis import inflection_point, operation_counts
+from .codegen import shader_source
 from .fitting import FitResult, fit
 from .lobes import METHODS, LobeMethod, canonical_name, get_method, method_names, specular
 
@@ -23,5 +24,6 @@ __all__ = [
     "operation_counts",
     "get_method",
     "method_names",
+    "shader_source",
     "specular",
 ]

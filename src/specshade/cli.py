@@ -805,6 +805,40 @@ def glsl_command(method_name, n_text, uniform, precision, one_minus_t, arccos, o
     click.echo("wrote " + ", ".join(str(path) for path in files))
 
 
+@cli.command("shader")
+@click.option("--lang", "language", required=True, metavar="L",
+              help="c, glsl, hlsl, msl (metal) or wgsl.")
+@click.option("--method", "method_name", required=True, metavar="M", help="A method name.")
+@click.option("--n", "n_text", required=True, metavar="N", help="The exponent to bake in.")
+@click.option("--version", "version", default=None, metavar="V",
+              help="The language version (GLSL: 100, '300 es', 330, 450; HLSL: 5_0, 6_0).")
+@click.option("--fma", is_flag=True, help="Fuse a*b + c into fma (mad in HLSL).")
+@click.option("--out", "out_path", type=click.Path(dir_okay=False, path_type=Path),
+              default=None, help="Write the code here instead of printing it.")
+@_option_option
+def shader_command(language, method_name, n_text, version, fma, out_path, option_pairs) -> None:
+    """Print METHOD as a function spec_lobe in a shader language, traced from its formula."""
+    from .codegen import shader_source
+    from .codegen.emit import language_for
+
+    try:
+        language_for(language, version)
+    except ValueError as error:
+        raise ArgumentError(str(error)) from None
+    record = _method(method_name)
+    options = parse_options(option_pairs)
+    n = parse_exponent(n_text)
+    check_method_arguments(record, n, options)
+    if out_path is not None:
+        check_writable_file(out_path)
+    code = shader_source(record.name, n, language=language, version=version, fma=fma,
+                         **options)
+    if out_path is None:
+        click.echo(code, nl=not code.endswith("\n"))
+        return
+    click.echo(f"wrote {_files.write_text(out_path, code)}")
+
+
 @cli.command("bench")
 @click.option("--quick", is_flag=True, help="2**20 values and 3 repeats instead of 2**24 and 7.")
 @click.option(

@@ -60,6 +60,8 @@ from .trace import Graph, Node
 __all__ = ["DEFAULT_VERSIONS", "LANGUAGES", "VERSIONS", "emit", "language_for"]
 
 LANGUAGES = ("c", "glsl", "hlsl", "metal", "wgsl")
+# Other names people use for the same languages.
+LANGUAGE_ALIASES = {"msl": "metal", "c99": "c", "c++": "c", "cpp": "c"}
 VERSIONS = {
     "c": ("c99",),
     "glsl": ("100", "300 es", "330", "450"),
@@ -309,10 +311,15 @@ _LANGUAGE_CLASSES = {"c": C, "glsl": GLSL, "hlsl": HLSL, "metal": Metal, "wgsl":
 
 
 def language_for(language: str, version=None) -> Language:
-    """The :class:`Language` for a name of :data:`LANGUAGES` and one of its versions."""
+    """The :class:`Language` for a name of :data:`LANGUAGES` (or an alias of
+    :data:`LANGUAGE_ALIASES`; case is ignored) and one of its versions."""
+    if isinstance(language, str):
+        language = language.strip().lower()
+        language = LANGUAGE_ALIASES.get(language, language)
     if not isinstance(language, str) or language not in LANGUAGES:
         raise ValueError(
-            f"unknown language {language!r}; valid languages are: {', '.join(LANGUAGES)}"
+            f"unknown language {language!r}; valid languages are: {', '.join(LANGUAGES)} "
+            f"(aliases: {', '.join(f'{a} = {b}' for a, b in LANGUAGE_ALIASES.items())})"
         )
     valid = VERSIONS[language]
     if version is None:
