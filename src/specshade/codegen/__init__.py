@@ -74,7 +74,7 @@ def shader_source(method: str, n, *, language: str, version=None, fma: bool = Fa
     >>> shader_source("schlick", 8, language="cuda")
     Traceback (most recent call last):
     ...
-    ValueError: unknown language 'cuda'; valid languages are: c, glsl, hlsl, metal, wgsl
+    ValueError: unknown language 'cuda'; valid languages are: c, glsl, hlsl, metal, wgsl (aliases: msl = metal, c99 = c, c++ = c, cpp = c)
     """
     target = language_for(language, version)
     if not isinstance(fma, bool):

@@ -84,9 +84,17 @@ _NAMED_OPERANDS = {"fmax": (0, 1), "fmin": (0, 1), "maximum": (0, 1), "minimum":
                    "power": (0,), "square": (0,), "clip": (0,), "select": (2, 3)}
 
 
-def _float_text(value) -> str:
-    """``%.9g`` of a float32, with a point: it reads back as the same float32."""
-    single = np.float32(value)
+def float32_literal(value) -> str:
+    """``value`` rounded to float32, as ``%.9g`` with a point or an exponent: a literal that
+    reads back as the same float32 in every language here (each adds its own suffix).
+
+    Examples
+    --------
+    >>> float32_literal(64), float32_literal(0.1), float32_literal(-2.5e-7)
+    ('64.0', '0.100000001', '-2.49999999e-07')
+    """
+    with np.errstate(over="ignore", invalid="ignore"):
+        single = np.float32(value)
     if not np.isfinite(single):
         raise ValueError(f"constant {float(value)!r} is not a finite float32: it cannot be written")
     text = "%.9g" % float(single)
@@ -115,7 +123,7 @@ class Language:
     # -- pieces ------------------------------------------------------------------------------
 
     def literal(self, value) -> str:
-        return _float_text(value) + self.suffix
+        return float32_literal(value) + self.suffix
 
     def function(self, op: str) -> str:
         return self.functions[op]

@@ -104,6 +104,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..codegen.emit import float32_literal
 from ..lobes import canonical_name, get_method, prepare
 from ..lobes.chebyshev import chebyshev_formula
 from ..lobes.exact import exact_formula
@@ -181,21 +182,15 @@ class GLSLLobe:
 
 
 def glsl_float(value) -> str:
-    """``value`` rounded to float32, as a GLSL float literal that reads back exactly.
+    """``value`` rounded to float32, as a GLSL float literal that reads back exactly (the one
+    literal writer of :func:`specshade.codegen.emit.float32_literal`).
 
     Examples
     --------
     >>> glsl_float(64), glsl_float(0.1), glsl_float(-2.5e-7)
     ('64.0', '0.100000001', '-2.49999999e-07')
     """
-    with np.errstate(over="ignore", invalid="ignore"):
-        single = np.float32(value)
-    if not np.isfinite(single):
-        raise ValueError(f"constant {value!r} is not finite in float32")
-    text = "%.9g" % float(single)
-    if not any(c in text for c in ".en"):
-        text += ".0"
-    return text
+    return float32_literal(value)
 
 
 class _Writer:
