@@ -16,12 +16,10 @@ from __future__ import annotations
 
 import datetime
 import math
-import sys
 import threading
 
 import numpy as np
 import pytest
-from click.testing import CliRunner
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
@@ -29,9 +27,9 @@ from hypothesis.extra import numpy as hnp
 import specshade
 import specshade.glsl
 from specshade import fit, get_method, inflection_point, operation_counts, specular
-from specshade.cli import main
 
 from conftest import METHODS
+from test_cli import assert_one_line_error, run_main
 
 F64_SUBNORMAL = 5e-324
 F32_SUBNORMAL = float(np.finfo(np.float32).smallest_subnormal)
@@ -316,23 +314,6 @@ def test_concurrent_callers_get_the_serial_results():
 
 
 # --------------------------------------------------------------------------- commands
-
-
-def run_main(*args: str) -> tuple[int, str, str]:
-    runner = CliRunner()
-    with runner.isolation() as (stdout, stderr, _):
-        status = main([str(arg) for arg in args])
-        sys.stdout.flush()
-        sys.stderr.flush()
-    return status, stdout.getvalue().decode(), stderr.getvalue().decode()
-
-
-def assert_one_line_error(status: int, stderr: str) -> str:
-    assert status != 0
-    assert "Traceback" not in stderr
-    lines = stderr.strip().splitlines()
-    assert len(lines) == 1, stderr
-    return lines[0]
 
 
 BAD_EXPONENT_TEXTS = ("-1", "0", "0.5", "1025", "inf", "-inf", "nan", "1e400", "1" + "0" * 400,
