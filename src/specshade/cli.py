@@ -918,6 +918,13 @@ def _frames_table(frames: dict) -> Table:
     return table
 
 
+def _native_ratio(record: dict) -> str:
+    ratio = record.get("compiled_vs_native")
+    if ratio is None:
+        return ""
+    return f"{ratio:.2f}" + ("" if record.get("native_matches") else " differs")
+
+
 def _bench_table(kernels: dict) -> Table:
     machine = kernels["machine"]
     table = Table(
@@ -927,7 +934,7 @@ def _bench_table(kernels: dict) -> Table:
     )
     table.add_column("method", no_wrap=True, min_width=14)
     columns = ("n", "numpy", "compiled", "x numpy.power", "of copy floor", "max rel. error",
-               "specular / kernel", "out= / kernel")
+               "specular / kernel", "out= / kernel", "numba/C")
     for column in columns:
         table.add_column(column, justify="right")
     for n, baseline in kernels["baselines"].items():
@@ -946,11 +953,16 @@ def _bench_table(kernels: dict) -> Table:
             _percent(record["max_rel_error"]),
             f"{record['public_vs_kernel']:.2f}",
             f"{record['public_out_vs_kernel']:.2f}",
+            _native_ratio(record),
         )
+    native = kernels.get("native") or {}
     table.caption = (
         "specular / kernel: specular(t, n, method, backend='numba') over the bare kernel "
         "writing into a new array; out= / kernel: specular(..., out=buffer) over the kernel "
-        "writing into a given one (throughput ratios, 1 = no overhead)"
+        "writing into a given one (throughput ratios, 1 = no overhead); numba/C: the "
+        + (f"numba kernel over the C export compiled by {native['compiler']} "
+           f"{native['flags']} (throughput ratio; 'differs' where its result is not numpy's)"
+           if not native.get("reason") else f"C export is not measured: {native['reason']}")
     )
     return table
 

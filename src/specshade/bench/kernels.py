@@ -27,6 +27,18 @@ in two pairs, each pair timed in alternation (so that both see the same machine)
 that of its kernel (1 is no overhead), the median of the per-round ratios over
 ``public_rounds`` rounds: ``repeats`` or more, until the rounds have taken
 :data:`PAIR_BUDGET` seconds (at most 101; less below 2**20 values).
+
+The native anchor
+-----------------
+Each method's C export, compiled with OpenMP (:mod:`specshade.bench.native`), is timed in
+alternation with the numba kernel (``compiled.evaluate`` into the same output) on the same
+number of threads; ``compiled_vs_native`` is numba's throughput over the C loop's, the median
+of the per-round ratios. The C result is checked against numpy's in the same run:
+``native_max_abs_difference`` is the largest difference (against the numba kernel's:
+``native_vs_compiled_max_abs_difference``), ``native_matches`` whether it is 0
+for a method without transcendental functions (under
+:data:`~specshade.bench.native.TRANSCENDENTAL_BOUND` for the others). Where no C compiler or
+no OpenMP is found, these are ``None`` and ``native["reason"]`` says why.
 """
 
 from __future__ import annotations
@@ -39,8 +51,10 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from .. import compiled
+from ..analysis import operation_counts
 from ..fitting import fit
 from ..lobes import method_names, prepare, specular
+from . import native
 
 DEFAULT_SIZE = 1 << 24
 QUICK_SIZE = 1 << 20
@@ -180,7 +194,10 @@ def kernel_benchmark(
     kernel writing into a given array), their ratios to ``numpy.power`` and to the copy
     floor, and ``max_rel_error`` on the epicenter; then the public call against its kernel
     (see the module's notes): ``kernel_allocating``, ``public`` and ``public_out``
-    throughputs and the ratios ``public_vs_kernel`` and ``public_out_vs_kernel``.
+    throughputs and the ratios ``public_vs_kernel`` and ``public_out_vs_kernel``; then the
+    native anchor: ``native`` throughput, ``compiled_vs_native``, ``native_max_abs_difference``
+    and ``native_matches`` (``None`` where no C compiler or OpenMP is found; the result's
+    ``native`` says which compiler ran, or why none did).
     ``progress(step, done, total)`` is called after each measurement.
     """
     size = check_count("size", size)
@@ -193,7 +210,8 @@ def kernel_benchmark(
     t = np.random.default_rng(seed).random(int(size), dtype=np.float32)
     out = np.empty_like(t)
     copy = _copy_kernel()
-    total = len(exponents) * (3 + 2 * len(methods))
+    native_reason = native.availability()
+    total = len(exponents) * (3 + (2 if native_reason else 3) * len(methods))
     done = 0
 
     def step(name):
@@ -245,6 +263,13 @@ def kernel_benchmark(
                 budget=PAIR_BUDGET * min(1.0, size / QUICK_SIZE),
             )
             step(f"{method} compiled n={n}")
+            native_fields = {"native": None, "compiled_vs_native": None,
+                             "native_max_abs_difference": None,
+                             "native_vs_compiled_max_abs_difference": None,
+                             "native_matches": None}
+            if native_reason is None:
+                native_fields = _native_fields(method, n, prepared, t, out, repeats)
+                step(f"{method} native n={n}")
             records.append(
                 {
                     "method": method,
@@ -262,6 +287,7 @@ def kernel_benchmark(
                     "public_vs_kernel": _paired_ratio(rounds[1], rounds[2]),
                     "public_out_vs_kernel": _paired_ratio(rounds[0], rounds[3]),
                     "public_rounds": len(rounds[0]),
+                    **native_fields,
                 }
             )
     return {
@@ -270,7 +296,46 @@ def kernel_benchmark(
         "repeats": int(repeats),
         "dtype": "float32",
         "baselines": baselines,
+        "native": {
+            "compiler": " ".join(native.compiler()),
+            "flags": " ".join(native.FLAGS),
+            "reason": native_reason,
+        },
         "methods": records,
+    }
+
+
+def _native_fields(method: str, n, prepared, t: np.ndarray, out: np.ndarray,
+                   repeats: int) -> dict:
+    """The C loop of ``method`` against the numba kernel, and its result against numpy's."""
+    lobe = native.native_lobe(method, n)
+    if compiled.numba_available():
+        import numba
+
+        lobe.set_threads(numba.get_num_threads())
+    reference = specular(t, n, method, backend="numpy")
+    native_out = np.empty_like(t)
+    lobe.evaluate(t, native_out)
+    difference = native.max_abs_difference(native_out, reference)
+    numba_difference = native.max_abs_difference(
+        native_out, compiled.evaluate(prepared, t, np.empty_like(t))
+    )
+    if operation_counts(method, n)["transcendentals"] == 0:
+        matches = bool(np.array_equal(native_out.view(np.uint32), reference.view(np.uint32)))
+    else:
+        matches = bool(difference < native.TRANSCENDENTAL_BOUND)
+    (numba_timing, native_timing), rounds = time_alternating(
+        [lambda: compiled.evaluate(prepared, t, out), lambda: lobe.evaluate(t, out)],
+        t.size,
+        repeats,
+        budget=PAIR_BUDGET * min(1.0, t.size / QUICK_SIZE),
+    )
+    return {
+        "native": _timing_dict(native_timing),
+        "compiled_vs_native": _paired_ratio(rounds[1], rounds[0]),
+        "native_max_abs_difference": difference,
+        "native_vs_compiled_max_abs_difference": numba_difference,
+        "native_matches": matches,
     }
 
 
