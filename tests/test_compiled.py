@@ -277,8 +277,11 @@ def test_numba_agrees_with_numpy(case, dtype):
 
 
 # These formulas are written in the working precision (specshade._ops.literal): on float32
-# the kernel runs the very float32 operations of the numpy path, in the same order.
-WORKING_PRECISION = ("schlick", "scaled-schlick", "pow2-schlick", "pow2-linear", "lyon")
+# the kernel runs the very float32 operations of the numpy path, in the same order (the
+# coefficients of a polynomial too: the kernel takes them as a float32 array).
+WORKING_PRECISION = (
+    "schlick", "scaled-schlick", "pow2-schlick", "pow2-linear", "lyon", "chebyshev"
+)
 
 
 @pytest.mark.parametrize("method", WORKING_PRECISION)

@@ -140,9 +140,14 @@ def integer_literals(args: tuple) -> tuple:
 
 def _kernel_argument(value, dtype=np.float64):
     """A formula constant as the kernel takes it: floats in the working precision ``dtype``
-    (so that a float32 formula stays float32), tuples as arrays."""
+    (so that a float32 formula stays float32), tuples as arrays of that precision.
+
+    A tuple holds polynomial coefficients that the numpy path meets next to float32 values,
+    where NEP 50 rounds each to float32; a float32 array gives the kernel the same numbers
+    and keeps its Horner loop in float32, so that it vectorizes (a float64 array made it
+    scalar, at a quarter of the speed of the same loop in C)."""
     if isinstance(value, tuple):
-        return np.asarray(value, dtype=np.float64)
+        return np.asarray(value, dtype=dtype)
     if isinstance(value, (float, np.floating)):
         return np.dtype(dtype).type(value)
     return value
