@@ -305,6 +305,15 @@ def test_float32_kernel_computes_in_float32():
     assert any("float32, float32, float32, int64, float32" in s for s in signatures), signatures
 
 
+def test_coefficients_reach_the_kernel_as_a_float32_tuple():
+    # A tuple of known length lets the Horner loop unroll; an array kept it a scalar loop.
+    prepared = prepare("chebyshev", 64)
+    specular(np.linspace(0, 1, 16, dtype=np.float32), 64, "chebyshev", backend="numba")
+    kernel = compiled.kernel_for(prepared.formula, 4, compiled.integer_literals(prepared.args))
+    signatures = [str(signature) for signature in kernel.signatures]
+    assert any("UniTuple(float32, 7)" in s for s in signatures), signatures
+
+
 def test_numba_float64_is_close_to_numpy_float64():
     # On float64 input both paths are float64: the agreement is at the level of ulps.
     for method in ("exact", "schlick", "scaled-schlick", "pow2-schlick", "lut", "lyon"):

@@ -119,8 +119,8 @@ def _build_kernel(formula, arity: int, literals: dict):
     import numba
 
     scalar, _ = scalar_lobe(Prepared(formula, (), {}))
-    # numba's parallel loops take neither ``*args`` nor tuples, so the kernel is written out
-    # for the formula's arity and tuple constants travel as arrays.
+    # numba's parallel loops take no ``*args``, so the kernel is written out for the
+    # formula's arity.
     names = ", ".join(f"a{i}" for i in range(arity))
     values = ", ".join(str(literals[i]) if i in literals else f"a{i}" for i in range(arity))
     namespace = {"numba": numba, "scalar": scalar}
@@ -138,16 +138,20 @@ def integer_literals(args: tuple) -> tuple:
     )
 
 
-def _kernel_argument(value, dtype=np.float64):
+def _kernel_argument(value, dtype=np.float64, tuples_as_arrays: bool = True):
     """A formula constant as the kernel takes it: floats in the working precision ``dtype``
-    (so that a float32 formula stays float32), tuples as arrays of that precision.
+    (so that a float32 formula stays float32), tuples of numbers in that precision too.
 
     A tuple holds polynomial coefficients that the numpy path meets next to float32 values,
-    where NEP 50 rounds each to float32; a float32 array gives the kernel the same numbers
-    and keeps its Horner loop in float32, so that it vectorizes (a float64 array made it
-    scalar, at a quarter of the speed of the same loop in C)."""
+    where NEP 50 rounds each to float32; the kernel gets the same numbers. The library's
+    kernels take them as a tuple, whose length numba knows, so that the Horner loop unrolls
+    and vectorizes (eight times faster for ``chebyshev`` than over an array); other kernels
+    that take the constants (the renderer's pixel loops) get an array.
+    """
     if isinstance(value, tuple):
-        return np.asarray(value, dtype=dtype)
+        if tuples_as_arrays:
+            return np.asarray(value, dtype=dtype)
+        return tuple(np.dtype(dtype).type(item) for item in value)
     if isinstance(value, (float, np.floating)):
         return np.dtype(dtype).type(value)
     return value
@@ -182,7 +186,10 @@ def kernel_call(prepared: Prepared, dtype) -> tuple:
     call = calls.get(dtype)
     if call is None:
         scalar_type = dtype.type
-        args = tuple(_kernel_argument(value, scalar_type) for value in prepared.args)
+        args = tuple(
+            _kernel_argument(value, scalar_type, tuples_as_arrays=False)
+            for value in prepared.args
+        )
         kernel = kernel_for(prepared.formula, len(args), integer_literals(prepared.args))
         call = (kernel, (scalar_type(0), scalar_type(1), *args))
         calls[dtype] = call
