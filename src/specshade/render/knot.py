@@ -38,7 +38,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from .mesh import Mesh, make_mesh
+from .mesh import Mesh, closed_grid_corners, make_mesh
 
 KNOT_P = 2
 KNOT_Q = 3
@@ -131,11 +131,7 @@ def _knot_arrays(segments: int, sides: int, p: int, q: int):
         + np.sin(theta)[None, :, None] * binormal[:, None, :]
     )  # (segments, sides, 3): the surface normals, world coordinates
     positions = point[:, None, :] + KNOT_TUBE_RADIUS * ring
-    i, j = np.meshgrid(np.arange(segments), np.arange(sides), indexing="ij")
-    a = i * sides + j
-    b = ((i + 1) % segments) * sides + j
-    c = ((i + 1) % segments) * sides + (j + 1) % sides
-    d = i * sides + (j + 1) % sides
+    a, b, c, d = closed_grid_corners(segments, sides)
     # (T, N, B) is right-handed, so T x dn/dtheta = -n: the quad goes around theta first,
     # then along t, to be counter-clockwise seen from outside.
     triangles = np.stack([np.stack([a, d, c], -1), np.stack([a, c, b], -1)], axis=2)

@@ -252,6 +252,24 @@ def fan_triangulate(polygons) -> np.ndarray:
     return np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
 
 
+def closed_grid_corners(segments: int, sides: int) -> tuple[np.ndarray, ...]:
+    """``(a, b, c, d)``: the vertex indices of each quad of a grid closed in both directions
+    (a torus's or a tube's), vertex ``(i, j)`` stored at ``i * sides + j``.
+
+    ``a = (i, j)``, ``b = (i + 1, j)``, ``c = (i + 1, j + 1)``, ``d = (i, j + 1)``, each index
+    wrapping around; arrays of shape ``(segments, sides)``.
+
+    Examples
+    --------
+    >>> [int(corner[1, 2]) for corner in closed_grid_corners(2, 3)]
+    [5, 2, 0, 3]
+    """
+    i, j = np.meshgrid(np.arange(segments), np.arange(sides), indexing="ij")
+    following_i, following_j = (i + 1) % segments, (j + 1) % sides
+    return (i * sides + j, following_i * sides + j, following_i * sides + following_j,
+            i * sides + following_j)
+
+
 def _check_weld_tolerance(weld_tolerance) -> float:
     try:
         value = float(weld_tolerance)

@@ -47,7 +47,7 @@ from pathlib import Path
 import numpy as np
 
 from .camera import Camera, as_vector, frame_points, unit
-from .mesh import MESH_EXTENSIONS, Mesh, load_mesh_file, make_mesh
+from .mesh import MESH_EXTENSIONS, Mesh, closed_grid_corners, load_mesh_file, make_mesh
 
 MESHES_ENVIRONMENT_VARIABLE = "SPECSHADE_MESHES"
 SPHERES_EXPONENTS = (1, 4, 16, 64, 256)
@@ -427,11 +427,7 @@ def torus_mesh(
     normals = np.stack([np.cos(vv) * np.cos(uu), np.sin(vv), np.cos(vv) * np.sin(uu)], axis=-1)
     ring_centers = np.stack([np.cos(uu), np.zeros_like(uu), np.sin(uu)], axis=-1) * major
     positions = ring_centers + minor * normals
-    i, j = np.meshgrid(np.arange(segments), np.arange(rings), indexing="ij")
-    a = i * rings + j
-    b = ((i + 1) % segments) * rings + j
-    c = ((i + 1) % segments) * rings + (j + 1) % rings
-    d = i * rings + (j + 1) % rings
+    a, b, c, d = closed_grid_corners(segments, rings)
     # Counter-clockwise seen from outside the tube.
     quads = np.stack([a, d, c, b], axis=-1).reshape(-1, 4)
     angle = math.radians(tilt_degrees)
