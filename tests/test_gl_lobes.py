@@ -451,7 +451,7 @@ def test_run_time_exponent_closed_forms_match_the_baked_lobe(method):
 def test_run_time_exponent_fitted_lobe_keeps_its_stated_error(method, squarings):
     # The comment states the lobe's max relative error on the epicenter over n in [1, 1024];
     # the driver's lobe must keep it (up to float32 rounding, 2^j * 16 ulps).
-    from specshade.glsl import fits
+    from specshade.fitting import runtime as fits
 
     options = {} if squarings is None else {"squarings": squarings}
     lobe = export_lobe(method, uniform=True, **options)
@@ -466,7 +466,7 @@ def test_run_time_exponent_fitted_lobe_keeps_its_stated_error(method, squarings)
 
 
 def test_run_time_exponent_chebyshev_moves_the_lobe_as_stated():
-    from specshade.glsl import fits
+    from specshade.fitting import runtime as fits
 
     fit = fits.chebyshev_coefficient_fit()
     lobe = export_lobe("chebyshev", uniform=True)

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from specshade.glsl import export_lobe, glsl_float, glsl_function
-from specshade.glsl import fits
-from specshade.glsl.export import formula_arguments
+from specshade.fitting import runtime as fits
+import inspect
 from specshade.glsl.half import fp16_error_table, fp16_lobe, fp16_max_relative_error
 from specshade.lobes import prepare
 from specshade.lobes.taylor import taylor_coefficients
@@ -35,8 +35,9 @@ def test_every_method_exports_a_self_contained_function(method, uniform):
     assert "spec_lobe_nh(vec3 N, vec3 H" in lobe.code and lobe.vector_function == "spec_lobe_nh"
     assert "#version" not in lobe.code
     assert lobe.code.count("{") == lobe.code.count("}")
-    # Every function guards t: NaN and negatives give 0.
-    assert lobe.code.count("bool lit = t >= 0.0;") == lobe.code.count("return lit ?")
+    # Every function guards t: NaN and negatives give 0, above 1 counts as 1.
+    clamps = lobe.code.count("float v1 = t > 0.0 ? t : 0.0;")
+    assert clamps == lobe.code.count("return t >= 0.0 ? clamp(y, 0.0, 1.0) : 0.0;") >= 1
     for text in literals(lobe.code):
         assert math.isfinite(float(text))
     assert (method == "lut") == bool(lobe.textures)
@@ -52,7 +53,8 @@ def test_constants_are_the_float32_values_of_the_numpy_path(method):
     for text in printed:
         value = float(text)
         assert float(np.float32(value)) == value or np.float32(value) == np.float32(text)
-    for name, value in formula_arguments(prepared).items():
+    names = list(inspect.signature(prepared.formula).parameters)[1:]
+    for name, value in zip(names, prepared.args, strict=True):
         values = value if isinstance(value, tuple) else (value,)
         for item in values:
             if isinstance(item, np.ndarray) or isinstance(item, (int, np.integer)):
@@ -75,15 +77,17 @@ def test_glsl_float_round_trips_float32():
             glsl_float(bad)
 
 
+SQUARING = re.compile(r"float \w+ = (\w+) \* \1;")
+
+
 def test_squarings_are_unrolled():
-    code = glsl_function("pow2-schlick", 200, squarings=5)
-    assert code.count("y = y * y;") == 5
-    assert glsl_function("lyon", 64, k=3).count("y = y * y;") == 3
+    assert len(SQUARING.findall(glsl_function("pow2-schlick", 200, squarings=5))) == 5
+    assert len(SQUARING.findall(glsl_function("lyon", 64, k=3))) == 3
 
 
 def test_exact_never_takes_pow_of_zero():
-    assert "x > 0.0 ? pow(x, " in glsl_function("exact", 8)
-    assert "x > 0.0 ? pow(x, n)" in glsl_function("exact", uniform=True)
+    assert "x > 0.0 ? pow(x, 8.0) : 0.0" in glsl_function("exact", 8)
+    assert "x > 0.0 ? pow(x, exponent) : 0.0" in glsl_function("exact", uniform=True)
 
 
 def test_arccos_choice():
@@ -102,7 +106,7 @@ def test_lut_storage():
     (texture,) = wide.textures.values()
     assert texture.shape == (3, 4096) and "% 4096" in wide.code
     baked = export_lobe("lut", 3, samples=16, lut_storage="array")
-    assert not baked.textures and "const float SPEC_LOBE_TABLE[16]" in baked.code
+    assert not baked.textures and "const float spec_lobe_table[16]" in baked.code
     table = export_lobe("lut", uniform=True)
     (texture,) = table.textures.values()
     assert texture.shape == (64, 4096)
@@ -145,7 +149,8 @@ BAD_CALLS = [
     (("scaled-schlick", None), {"uniform": True, "a": 3.0}, "depends on n"),
     (("pow2-linear", None), {"uniform": True, "squarings": 7}, "[0, 5]"),
     (("pow2-schlick", None), {"uniform": True, "epicenter": 0.5}, "epicenter"),
-    (("lut", None), {"uniform": True, "lut_storage": "array"}, "fixed n"),
+    (("lut", None), {"uniform": True, "lut_storage": "array"}, "at most 4096"),
+    (("exact", 8), {"version": "310"}, "valid versions"),
     (("taylor", 1024), {"precision": "mediump"}, "fp16"),
     (("taylor", None), {"uniform": True, "precision": "mediump"}, "fp16"),
 ]
@@ -186,7 +191,9 @@ def test_fitted_parameter_errors_are_printed():
 
 @pytest.mark.parametrize("terms", [2, 3, 6, 12])
 def test_taylor_polynomials_are_the_recurrence_in_n(terms):
-    polynomials = fits.taylor_polynomials(terms)
+    from specshade.lobes.taylor import taylor_polynomials
+
+    polynomials = taylor_polynomials(terms)
     # Exactly: cos^1 has g_m = (-1)^m / (2m)!, and cos^2 = (1 + cos 2 theta) / 2.
     for m, polynomial in enumerate(polynomials):
         at_one = sum(polynomial)

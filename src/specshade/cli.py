@@ -809,14 +809,18 @@ def glsl_command(method_name, n_text, uniform, precision, one_minus_t, arccos, o
 @click.option("--lang", "language", required=True, metavar="L",
               help="c, glsl, hlsl, msl (metal) or wgsl.")
 @click.option("--method", "method_name", required=True, metavar="M", help="A method name.")
-@click.option("--n", "n_text", required=True, metavar="N", help="The exponent to bake in.")
+@click.option("--n", "n_text", default=None, metavar="N",
+              help="The exponent to bake in (not with --uniform).")
+@click.option("--uniform", is_flag=True,
+              help="spec_lobe(t, n) with the exponent a run-time argument.")
 @click.option("--version", "version", default=None, metavar="V",
               help="The language version (GLSL: 100, '300 es', 330, 450; HLSL: 5_0, 6_0).")
 @click.option("--fma", is_flag=True, help="Fuse a*b + c into fma (mad in HLSL).")
 @click.option("--out", "out_path", type=click.Path(dir_okay=False, path_type=Path),
               default=None, help="Write the code here instead of printing it.")
 @_option_option
-def shader_command(language, method_name, n_text, version, fma, out_path, option_pairs) -> None:
+def shader_command(language, method_name, n_text, uniform, version, fma, out_path,
+                   option_pairs) -> None:
     """Print METHOD as a function spec_lobe in a shader language, traced from its formula."""
     from .codegen import shader_source
     from .codegen.emit import language_for
@@ -827,12 +831,17 @@ def shader_command(language, method_name, n_text, version, fma, out_path, option
         raise ArgumentError(str(error)) from None
     record = _method(method_name)
     options = parse_options(option_pairs)
-    n = parse_exponent(n_text)
-    check_method_arguments(record, n, options)
+    if uniform and n_text is not None:
+        raise ArgumentError("give either --n or --uniform, not both")
+    if not uniform and n_text is None:
+        raise ArgumentError("give --n N (the exponent to bake in) or --uniform")
+    n = None if uniform else parse_exponent(n_text)
+    if n is not None:
+        check_method_arguments(record, n, options)
     if out_path is not None:
         check_writable_file(out_path)
     code = shader_source(record.name, n, language=language, version=version, fma=fma,
-                         **options)
+                         uniform=uniform, **options)
     if out_path is None:
         click.echo(code, nl=not code.endswith("\n"))
         return

@@ -15,7 +15,7 @@ Examples
 from __future__ import annotations
 
 from .emit import DEFAULT_VERSIONS, LANGUAGES, VERSIONS, emit, language_for
-from .trace import Graph, TraceError, fuse_multiply_add, trace, trace_method
+from .trace import Graph, TraceError, fuse_multiply_add, trace, trace_method, trace_runtime
 
 __all__ = [
     "DEFAULT_VERSIONS",
@@ -26,11 +26,12 @@ __all__ = [
     "shader_source",
     "trace",
     "trace_method",
+    "trace_runtime",
 ]
 
 
-def shader_source(method: str, n, *, language: str, version=None, fma: bool = False,
-                  **options) -> str:
+def shader_source(method: str, n=None, *, language: str, version=None, uniform: bool = False,
+                  fma: bool = False, **options) -> str:
     """The lobe of ``method`` at exponent ``n`` as a function ``spec_lobe`` in ``language``.
 
     Parameters
@@ -38,12 +39,18 @@ def shader_source(method: str, n, *, language: str, version=None, fma: bool = Fa
     method
         A name from :func:`specshade.method_names` (any spelling it accepts).
     n
-        The exponent, written into the code (within the method's range).
+        The exponent, written into the code (within the method's range); ``None`` with
+        ``uniform=True``.
     language
         One of :data:`LANGUAGES`: ``"c"``, ``"glsl"``, ``"hlsl"``, ``"metal"``, ``"wgsl"``.
     version
         One of ``VERSIONS[language]``; ``None`` gives ``DEFAULT_VERSIONS[language]``
         (GLSL: ``"330"``, HLSL: ``"6_0"``, C: ``"c99"``; Metal and WGSL have none).
+    uniform
+        Take the exponent at run time: ``spec_lobe(t, n)`` computes the per-``n``
+        constants as the method record's run-time form says (fitted parameters as
+        functions of ``n``, with their measured error in the comment), with ``n`` clamped
+        to the method's range.
     fma
         Fuse each ``a * b + c`` whose product has no other use into one ``fma``
         (``mad`` in HLSL), rounded once: faster where the hardware fuses, but no longer
@@ -77,15 +84,17 @@ def shader_source(method: str, n, *, language: str, version=None, fma: bool = Fa
     ValueError: unknown language 'cuda'; valid languages are: c, glsl, hlsl, metal, wgsl (aliases: msl = metal, c99 = c, c++ = c, cpp = c)
     """
     target = language_for(language, version)
-    if not isinstance(fma, bool):
-        raise ValueError(f"fma = {fma!r} must be True or False")
-    if "uniform" in options:
-        raise ValueError(
-            "uniform (a run-time n) is not available in shader_source yet; for GLSL, "
-            "specshade.glsl.export_lobe(method, uniform=True) and 'specshade glsl --uniform' "
-            "give it"
-        )
-    graph = trace_method(method, n, **options)
+    for flag, value in (("fma", fma), ("uniform", uniform)):
+        if not isinstance(value, bool):
+            raise ValueError(f"{flag} = {value!r} must be True or False")
+    if uniform:
+        if n is not None:
+            raise ValueError("n is the shader's run-time argument with uniform=True: pass n=None")
+        graph = trace_runtime(method, **options)
+    else:
+        if n is None:
+            raise ValueError("n is required unless uniform=True")
+        graph = trace_method(method, n, **options)
     if fma:
         graph = fuse_multiply_add(graph)
     return emit(graph, target)

@@ -71,8 +71,14 @@ VERSIONS = {
 }
 DEFAULT_VERSIONS = {"c": "c99", "glsl": "330", "hlsl": "6_0", "metal": None, "wgsl": None}
 FUNCTION_NAME = "spec_lobe"
-TABLE_NAME = "spec_lobe_table"
 VALUES_PER_LINE = 6
+# Texels to a row of a table stored as a texture (GLSL's table_storage="texture").
+TEXTURE_WIDTH = 4096
+
+
+def texture_width(size: int) -> int:
+    """The width of the texture that holds a table of ``size`` entries."""
+    return min(TEXTURE_WIDTH, int(size))
 
 _SYMBOLS = {"add": "+", "subtract": "-", "multiply": "*", "divide": "/"}
 # Operations written as a function call (where the language has the function).
@@ -81,7 +87,8 @@ _CALLS = ("arccos", "cos", "sin", "arctan", "sqrt", "exp", "exp2", "log", "log2"
 # Operations whose text names an operand twice: that operand gets a variable.
 # The branches of a select get one too, for readability.
 _NAMED_OPERANDS = {"fmax": (0, 1), "fmin": (0, 1), "maximum": (0, 1), "minimum": (0, 1),
-                   "power": (0,), "square": (0,), "clip": (0,), "select": (2, 3)}
+                   "power": (0,), "square": (0,), "clip": (0,), "select": (2, 3),
+                   "gather": (1,)}
 
 
 def float32_literal(value) -> str:
@@ -116,9 +123,15 @@ class Language:
     }
     # Whether maximum and minimum are written as numpy's selects rather than max()/min()
     exact_extrema = False
+    float_type = "float"
 
-    def __init__(self, version):
+    def __init__(self, version, function_name: str = FUNCTION_NAME):
         self.version = version
+        self.function_name = function_name
+
+    @property
+    def table_name(self) -> str:
+        return f"{self.function_name}_table"
 
     # -- pieces ------------------------------------------------------------------------------
 
@@ -146,8 +159,16 @@ class Language:
     def comment(self, line: str) -> str:
         return f"// {line}".rstrip()
 
-    def signature(self) -> str:
-        return f"float {FUNCTION_NAME}(float t)"
+    def parameter(self, name: str) -> str:
+        return f"float {name}"
+
+    def signature(self, parameters=("t",)) -> str:
+        arguments = ", ".join(self.parameter(name) for name in parameters)
+        return f"float {self.function_name}({arguments})"
+
+    def read(self, table: str, index: str, size: int) -> str:
+        """Entry ``index`` (an int expression) of the table named ``table``."""
+        return f"{table}[{index}]"
 
     def notes(self) -> list[str]:
         return []
@@ -194,8 +215,8 @@ class C(Language):
     def table(self, name, values):
         return f"static const float {name}[{len(values)}] = {{\n{_values_block(values)}\n}};"
 
-    def signature(self):
-        return f"static inline float {FUNCTION_NAME}(float t)"
+    def signature(self, parameters=("t",)):
+        return "static inline " + super().signature(parameters)
 
     def notes(self):
         return ["C99 and C++: compile with -ffp-contract=off and without -ffast-math, so that",
@@ -210,23 +231,64 @@ class C(Language):
 
 
 class GLSL(Language):
+    """GLSL; ``precision`` (``None``, ``"highp"``, ``"mediump"``) qualifies the parameters,
+    the result and the values, and ``table_storage`` is ``"array"`` (``const float[]``) or
+    ``"texture"`` (an R32F ``sampler2D`` read with ``texelFetch``, :data:`TEXTURE_WIDTH`
+    entries to a row: entry ``k`` at texel ``(k % W, k / W)``)."""
+
     name = "glsl"
+
+    def __init__(self, version, function_name: str = FUNCTION_NAME, precision=None,
+                 table_storage: str = "array"):
+        super().__init__(version, function_name)
+        self.precision = precision
+        self.table_storage = table_storage
 
     @property
     def precise(self) -> bool:
         return self.version == "450"
 
+    @property
+    def qualifier(self) -> str:
+        return f"{self.precision} " if self.precision else ""
+
+    def parameter(self, name):
+        return f"{self.qualifier}float {name}"
+
+    def signature(self, parameters=("t",)):
+        return self.qualifier + super().signature(parameters)
+
     def declare(self, name, expression):
         qualifier = "precise " if self.precise else ""
-        return f"{qualifier}float {name} = {expression};"
+        return f"{qualifier}{self.qualifier}float {name} = {expression};"
 
     def table(self, name, values):
         size = len(values)
+        if self.table_storage == "texture":
+            width = texture_width(size)
+            height = -(-size // width)
+            sampler = "highp sampler2D" if self.precision else "sampler2D"
+            return (
+                f"// Bind an R32F texture of {width} x {height} texels (nearest filtering, no "
+                f"mipmaps):\n// entry k at (k % {width}, k / {width}).\n"
+                f"uniform {sampler} {name};"
+            )
         return f"const float {name}[{size}] = float[{size}](\n{_values_block(values)}\n);"
+
+    def read(self, table, index, size):
+        if self.table_storage == "texture":
+            width = texture_width(size)
+            return f"texelFetch({table}, ivec2({index} % {width}, {index} / {width}), 0).r"
+        return super().read(table, index, size)
 
     def check(self, graph):
         version = self.version
-        if version == "100" and graph.tables():
+        if self.table_storage == "texture" and graph.tables() and version in ("100",):
+            raise ValueError(
+                "texelFetch needs GLSL ES 3.00 or GLSL 1.30: a table cannot be read from a "
+                "texture in version '100'"
+            )
+        if version == "100" and graph.tables() and self.table_storage == "array":
             raise ValueError(
                 "GLSL ES 1.00 (version '100') cannot index a constant array with a value "
                 "computed at run time, so this method's table cannot be written for it; use "
@@ -283,8 +345,8 @@ class Metal(Language):
     def table(self, name, values):
         return f"constant float {name}[{len(values)}] = {{\n{_values_block(values)}\n}};"
 
-    def signature(self):
-        return f"inline float {FUNCTION_NAME}(float t)"
+    def signature(self, parameters=("t",)):
+        return "inline " + super().signature(parameters)
 
     def notes(self):
         return ["Metal Shading Language: compile with fast math off (mathMode = .safe), which",
@@ -308,8 +370,12 @@ class WGSL(Language):
         size = len(values)
         return f"const {name} = array<f32, {size}>(\n{_values_block(values)}\n);"
 
-    def signature(self):
-        return f"fn {FUNCTION_NAME}(t: f32) -> f32"
+    def parameter(self, name):
+        return f"{name}: f32"
+
+    def signature(self, parameters=("t",)):
+        arguments = ", ".join(self.parameter(name) for name in parameters)
+        return f"fn {self.function_name}({arguments}) -> f32"
 
     def notes(self):
         return ["WGSL lets an implementation assume no NaN: where it does, NaN t need not give 0."]
@@ -318,9 +384,10 @@ class WGSL(Language):
 _LANGUAGE_CLASSES = {"c": C, "glsl": GLSL, "hlsl": HLSL, "metal": Metal, "wgsl": WGSL}
 
 
-def language_for(language: str, version=None) -> Language:
+def language_for(language: str, version=None, **settings) -> Language:
     """The :class:`Language` for a name of :data:`LANGUAGES` (or an alias of
-    :data:`LANGUAGE_ALIASES`; case is ignored) and one of its versions."""
+    :data:`LANGUAGE_ALIASES`; case is ignored) and one of its versions; ``settings`` go to
+    the language (``function_name``; for GLSL ``precision`` and ``table_storage``)."""
     if isinstance(language, str):
         language = language.strip().lower()
         language = LANGUAGE_ALIASES.get(language, language)
@@ -342,7 +409,7 @@ def language_for(language: str, version=None) -> Language:
             f"version {version!r} is not one of language {language!r}'s; valid versions are: "
             f"{shown}"
         )
-    return _LANGUAGE_CLASSES[language](version)
+    return _LANGUAGE_CLASSES[language](version, **settings)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -382,10 +449,11 @@ class _Writer:
         self.bounds = value_bounds(graph)
         _check_bounds(graph, self.bounds)
         language.check(graph)
-        self.names: dict = {graph.input: "t"}
+        self.names: dict = {node: node.value for node in graph.inputs}
         self.table_names: dict = {}
+        base = language.table_name
         for number, table in enumerate(graph.tables()):
-            self.table_names[table] = TABLE_NAME if number == 0 else f"{TABLE_NAME}_{number + 1}"
+            self.table_names[table] = base if number == 0 else f"{base}_{number + 1}"
         self._plan()
 
     def _plan(self) -> None:
@@ -404,7 +472,13 @@ class _Writer:
                 operand = node.inputs[position]
                 if operand.op not in ("input", "constant", "table"):
                     named.add(operand)
-        for special, name in ((graph.clamped, "x"), (graph.result, "y")):
+        specials = [(graph.clamped, "x"), (graph.result, "y")]
+        for node in graph.nodes:  # the run-time exponent, clamped to the method's range
+            if node.op == "fmin" and node.inputs[0].op == "fmax" and (
+                node.inputs[0].inputs[0].op == "input" and node.inputs[0].inputs[0].value == "n"
+            ):
+                specials.append((node, "exponent"))
+        for special, name in specials:
             if special.op not in ("input", "constant") and special not in self.names:
                 named.add(special)
                 self.names[special] = name
@@ -490,7 +564,7 @@ class _Writer:
         if op == "gather":
             table, index = node.inputs
             position = language.to_int(self.operand(index, bare=True))
-            return f"{self.table_names[table]}[{position}]", False
+            return language.read(self.table_names[table], position, table.value.size), False
         if op == "clip":
             y, low, high = args
             if language.exact_extrema:
@@ -512,12 +586,19 @@ class _Writer:
             written.append(self.language.table(name, values))
         return written
 
-    def function(self) -> str:
+    def function(self, signature: str | None = None, prologue=()) -> str:
+        """The function; ``signature`` and ``prologue`` (statements that declare the
+        inputs) replace the plain ``float f(float t[, float n])``."""
         language = self.language
-        lines = [language.signature(), "{"]
+        if signature is None:
+            signature = language.signature([node.value for node in self.graph.inputs])
+        lines = [signature, "{"]
+        lines += ["    " + line for line in prologue]
         for node in self.order:
             lines.append("    " + self.statement(node))
-        result, _ = self.expression(self.graph.output)
+        output = self.graph.output
+        result = self.names[output] if output in self.order or output.op == "input" else (
+            self.expression(output)[0])
         lines.append(f"    return {result};")
         lines.append("}")
         return "\n".join(lines)
@@ -537,6 +618,8 @@ def header_lines(graph: Graph, language: Language) -> list[str]:
     """The comment above the function: what it is, its parameters, how it treats ``t``."""
     lines = []
     n = "" if graph.n is None else f", n = {graph.n:g}"
+    if graph.runtime:
+        n = ", run-time n"
     title = f"specshade {graph.method or 'lobe'}{n}"
     lines.append(f"{title}: {graph.formula}" if graph.formula else title)
     params = {k: v for k, v in graph.params.items() if k != "coefficients"}
@@ -544,6 +627,9 @@ def header_lines(graph: Graph, language: Language) -> list[str]:
         lines.append(", ".join(f"{k} = {_format_value(v)}" for k, v in params.items()))
     lines.append("float32 operations in the order of specshade.specular(..., backend='numpy').")
     lines.append("t = N.H: negative or NaN gives 0, above 1 counts as 1; the result is in [0, 1].")
+    if graph.runtime:
+        lines.append("n is clamped to the method's range (NaN to its lower end).")
+        lines += list(graph.notes)
     if graph.count("fma"):
         lines.append("fma=True: each a * b + c whose product has no other use is fused.")
     lines += language.notes()
@@ -561,4 +647,11 @@ def emit(graph: Graph, language: Language) -> str:
     """
     writer = _Writer(graph, language)
     return language.wrap(header_lines(graph, language), writer.tables(), writer.function())
+
+
+def writer(graph: Graph, language: Language) -> "_Writer":
+    """The checked writer of ``graph`` in ``language``: ``.tables()`` gives the table
+    declarations and ``.function(signature, prologue)`` the function, for callers that
+    assemble their own file (:mod:`specshade.glsl.export`)."""
+    return _Writer(graph, language)
 

@@ -18,7 +18,7 @@ import numpy as np
 
 from .trace import COMPARISONS, TRANSCENDENTAL, Graph, Node
 
-__all__ = ["envelope", "evaluate", "fma_float32", "move_by_ulps", "ulp_distance",
+__all__ = ["envelope", "evaluate", "evaluate_all", "fma_float32", "move_by_ulps", "ulp_distance",
            "ulp_envelope"]
 
 _COMPARE = {"<": np.less, "<=": np.less_equal, ">": np.greater, ">=": np.greater_equal}
@@ -46,11 +46,11 @@ def fma_float32(a, b, c) -> np.ndarray:
         return odd.astype(np.float32)
 
 
-def _apply(node: Node, operands: list, t: np.ndarray):
+def _apply(node: Node, operands: list, dtype):
     op = node.op
     if op == "select":
         a, b, if_true, if_false = operands
-        return np.where(_COMPARE[node.value](a, b), if_true, if_false).astype(np.float32)
+        return np.where(_COMPARE[node.value](a, b), if_true, if_false).astype(dtype)
     if op == "gather":
         table, index = operands
         return table[np.asarray(index).astype(np.intp)]
@@ -58,40 +58,85 @@ def _apply(node: Node, operands: list, t: np.ndarray):
         y, low, high = operands
         return np.clip(y, low, high)
     if op == "fma":
+        if dtype == np.float16:
+            return (operands[0] * operands[1] + operands[2]).astype(dtype)
         return fma_float32(*operands)
     return getattr(np, op)(*operands)
 
 
-def evaluate(graph: Graph, t, *, errors: dict | None = None) -> np.ndarray:
-    """The graph's output on the float32 array ``t``.
+def evaluate_all(graph: Graph, t, *, n=None, errors: dict | None = None, dtype=np.float32,
+                 **inputs) -> dict:
+    """Every node's value: ``{node: array}`` (arguments as for :func:`evaluate`)."""
+    return _values(graph, t, n, errors, dtype, inputs, None)
+
+
+def evaluate(graph: Graph, t, *, n=None, errors: dict | None = None, dtype=np.float32,
+             node=None, **inputs) -> np.ndarray:
+    """The graph's output on the array ``t`` (and ``n``, for a run-time exponent).
 
     Parameters
     ----------
     graph
         A traced graph (possibly with ``fma`` nodes).
     t
-        Cosines; converted to a contiguous float32 array.
+        Cosines; converted to a contiguous array of ``dtype``.
+    n
+        The run-time exponent, where ``graph`` takes one: a number or an array that
+        broadcasts against ``t``.
     errors
         Optional ``{node: function}``: after ``node`` is computed, its value ``v`` is moved
-        to ``v + function(v, operands)`` (a float64 array or scalar), rounded to float32.
+        to ``v + function(v, operands)`` (a float64 array or scalar), rounded to ``dtype``.
+    dtype
+        ``numpy.float32`` (the shader's highp, numpy's float32 path) or ``numpy.float16``
+        (mediump on hardware that computes it in half precision: every constant, table and
+        operation rounded to fp16; ``fma`` is then two roundings).
+    node
+        Return this node's value instead of the output (``graph.result``: the formula's
+        value before the output guard).
+    **inputs
+        Values of the graph's other inputs by name (``s`` of a cross form).
     """
-    t = np.ascontiguousarray(t, dtype=np.float32)
+    target = graph.output if node is None else node
+    return _values(graph, t, n, errors, dtype, inputs, target)[target]
+
+
+def _values(graph, t, n, errors, dtype, inputs, target) -> dict:
+    dtype = np.dtype(dtype)
+    if dtype not in (np.float32, np.float16):
+        raise ValueError(f"dtype {dtype} must be float32 or float16")
+    if graph.runtime and n is None:
+        raise ValueError("this graph takes a run-time n: pass n")
+    if not graph.runtime and n is not None:
+        raise ValueError("this graph has its n written in: it takes no n")
+    given = {"t": t, **({"n": n} if n is not None else {}), **inputs}
+    names = [node.value for node in graph.inputs]
+    missing = [name for name in names if name not in given]
+    unknown = [name for name in given if name not in names]
+    if missing or unknown:
+        raise ValueError(f"the graph's inputs are {', '.join(names)}; missing: "
+                         f"{', '.join(missing) or 'none'}, unknown: {', '.join(unknown) or 'none'}")
+    arrays = np.broadcast_arrays(*(np.asarray(given[name], dtype=dtype) for name in names))
+    by_name = {name: np.ascontiguousarray(a) for name, a in zip(names, arrays)}
+    shape = arrays[0].shape
     values: dict = {}
     with np.errstate(all="ignore"):
-        for node in graph.nodes:
-            if node.op == "input":
-                value = t
-            elif node.op in ("constant", "table"):
-                value = node.value
+        for current in graph.nodes:
+            if current.op == "input":
+                value = by_name[current.value]
+            elif current.op in ("constant", "table"):
+                value = np.asarray(current.value).astype(dtype)
             else:
-                operands = [values[operand] for operand in node.inputs]
-                value = _apply(node, operands, t)
-                if errors and node in errors:
-                    moved = value.astype(np.float64) + errors[node](value, operands)
-                    value = np.where(np.isfinite(value), moved, value).astype(np.float32)
-                value = np.broadcast_to(np.asarray(value, dtype=np.float32), t.shape)
-            values[node] = value
-    return np.array(np.broadcast_to(values[graph.output], t.shape), dtype=np.float32)
+                operands = [values[operand] for operand in current.inputs]
+                value = _apply(current, operands, dtype)
+                if errors and current in errors:
+                    moved = value.astype(np.float64) + errors[current](value, operands)
+                    value = np.where(np.isfinite(value), moved, value).astype(dtype)
+                value = np.broadcast_to(np.asarray(value, dtype=dtype), shape)
+            values[current] = np.array(np.broadcast_to(value, shape), dtype=dtype) if (
+                current is target) else value
+            if current is target:
+                break
+    return values
 
 
 def envelope(
@@ -99,6 +144,8 @@ def envelope(
     t,
     error_of: Callable[[Node, np.ndarray, list], np.ndarray],
     nodes=None,
+    *,
+    n=None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The smallest and largest output when each of ``nodes`` is off by up to its error.
 
@@ -113,14 +160,14 @@ def envelope(
     nodes = list(nodes)
     if len(nodes) > 6:
         raise ValueError(f"{len(nodes)} uncertain nodes: at most 6 combinations are tried")
-    low = high = evaluate(graph, t)
+    low = high = evaluate(graph, t, n=n)
     for signs in itertools.product((-1.0, 1.0), repeat=len(nodes)):
         errors = {
             node: (lambda value, operands, node=node, sign=sign:
                    sign * np.asarray(error_of(node, value, operands), dtype=np.float64))
             for node, sign in zip(nodes, signs)
         }
-        moved = evaluate(graph, t, errors=errors)
+        moved = evaluate(graph, t, n=n, errors=errors)
         low = np.fmin(low, moved)
         high = np.fmax(high, moved)
     return low, high
@@ -141,7 +188,7 @@ def move_by_ulps(x, steps: int) -> np.ndarray:
     return np.where(np.isfinite(x), bits.view(np.float32), x)
 
 
-def ulp_envelope(graph: Graph, t, ulps: dict) -> tuple[np.ndarray, np.ndarray]:
+def ulp_envelope(graph: Graph, t, ulps: dict, *, n=None) -> tuple[np.ndarray, np.ndarray]:
     """The smallest and largest output when each node of ``ulps`` may be off by any whole
     number of float32 steps up to ``ulps[node]``, every combination tried.
 
@@ -160,7 +207,7 @@ def ulp_envelope(graph: Graph, t, ulps: dict) -> tuple[np.ndarray, np.ndarray]:
                    move_by_ulps(value, step).astype(np.float64) - value.astype(np.float64))
             for node, step in zip(nodes, steps)
         }
-        moved = evaluate(graph, t, errors=errors)
+        moved = evaluate(graph, t, n=n, errors=errors)
         low = moved if low is None else np.fmin(low, moved)
         high = moved if high is None else np.fmax(high, moved)
     return low, high

@@ -209,7 +209,8 @@ def _node_bounds(node: Node, operands: list, is_input: bool) -> Bounds:
 
 
 def bounds(graph: Graph) -> dict:
-    """``{node: Bounds}`` for every node of ``graph`` (``t`` itself: any float32, or NaN).
+    """``{node: Bounds}`` for every node of ``graph`` (each input, ``t`` and a run-time ``n``:
+    any float32, or NaN).
 
     Examples
     --------
@@ -222,5 +223,5 @@ def bounds(graph: Graph) -> dict:
     found: dict = {}
     for node in graph.nodes:
         operands = [found[operand] for operand in node.inputs]
-        found[node] = _node_bounds(node, operands, node is graph.input)
+        found[node] = _node_bounds(node, operands, node.op == "input")
     return found

@@ -57,8 +57,10 @@ __all__ = [
     "TraceError",
     "Traced",
     "fuse_multiply_add",
+    "rewrite",
     "trace",
     "trace_method",
+    "trace_runtime",
 ]
 
 # The ufuncs of specshade._ops.UFUNC_KINDS a graph can hold, by numpy's name. float_power
@@ -75,7 +77,8 @@ assert set(UNARY_UFUNCS + BINARY_UFUNCS) <= set(UFUNC_KINDS)
 TRANSCENDENTAL = ("arccos", "cos", "sin", "arctan", "exp", "exp2", "log", "log2", "power")
 
 # Every operation a node may have: the ufuncs above, and
-#   input     the cosine t as the caller passes it (before the clamp)
+#   input     an argument of the function as the caller passes it (``Node.value`` is its
+#             name: "t", the cosine, before the clamp; "n", a run-time exponent)
 #   constant  a float32 value (``Node.value``)
 #   table     a read-only 1-D float32 array (``Node.value``)
 #   select    inputs (a, b, if_true, if_false): if_true where ``a <cmp> b`` (``Node.value``)
@@ -102,8 +105,9 @@ class TraceError(ValueError):
 class Node:
     """One value of the graph: an operation and its operands (compared by identity).
 
-    ``value`` is the float32 number of a ``constant``, the array of a ``table`` and the
-    comparison (one of :data:`COMPARISONS`) of a ``select``; ``None`` otherwise.
+    ``value`` is the float32 number of a ``constant``, the array of a ``table``, the
+    comparison (one of :data:`COMPARISONS`) of a ``select`` and the name of an ``input``;
+    ``None`` otherwise.
     """
 
     op: str
@@ -115,6 +119,8 @@ class Node:
             return f"Node(constant {float(self.value)!r})"
         if self.op == "table":
             return f"Node(table of {self.value.size})"
+        if self.op == "input":
+            return f"Node(input {self.value})"
         return f"Node({self.op}, {len(self.inputs)} operands)"
 
 
@@ -136,8 +142,14 @@ class Graph:
     output
         The lobe as :func:`specshade.specular` returns it.
     method, n, params, formula
-        What was traced: the method's name, the exponent, its public parameters and the
-        formula in the method's notation (empty for a bare :class:`Prepared`).
+        What was traced: the method's name, the exponent (``None`` where it is a run-time
+        input), its public parameters and the formula in the method's notation (empty for a
+        bare :class:`Prepared`).
+    inputs
+        The function's arguments in order: ``(input,)``, or ``(input, n)`` for a run-time
+        exponent (an ``input`` node named ``"n"``).
+    notes
+        Lines on how the constants follow a run-time ``n`` and what that costs.
     """
 
     nodes: tuple
@@ -149,6 +161,17 @@ class Graph:
     n: float | None = None
     params: dict = field(default_factory=dict)
     formula: str = ""
+    inputs: tuple = ()
+    notes: tuple = ()
+
+    def __post_init__(self):
+        if not self.inputs:
+            object.__setattr__(self, "inputs", (self.input,))
+
+    @property
+    def runtime(self) -> bool:
+        """Whether the exponent is a run-time input."""
+        return any(node.value == "n" for node in self.inputs)
 
     def uses(self) -> dict:
         """How many times each node is an operand (a node used twice counts twice)."""
@@ -430,11 +453,18 @@ def trace(prepared, *, method: str = "", n: float | None = None, params=None,
         message names it and how to write it instead.
     """
     recorder = _Recorder()
-    t = Traced(recorder.add("input"), recorder)
+    t = Traced(recorder.add("input", value="t"), recorder)
     clamped = clamp_cosine(t)
     if not isinstance(clamped, Traced):  # pragma: no cover - clamp_cosine is numpy ufuncs
         raise TraceError("the clamp of t did not record")
     result = prepared.formula(clamped, *prepared.args)
+    return _finish(recorder, (t,), clamped, result, method=method, n=n,
+                   params=dict(params or prepared.params), formula=formula)
+
+
+def _finish(recorder: "_Recorder", inputs: tuple, clamped: Traced, result, **fields) -> Graph:
+    """The graph of ``result`` with the output guard of :func:`specshade.specular`."""
+    t = inputs[0]
     if not isinstance(result, Traced):
         # A formula that does not depend on t: numpy broadcasts the constant.
         value = np.float32(result)
@@ -449,10 +479,8 @@ def trace(prepared, *, method: str = "", n: float | None = None, params=None,
         clamped=clamped.node,
         result=result.node,
         output=output.node,
-        method=method,
-        n=n,
-        params=dict(params or prepared.params),
-        formula=formula,
+        inputs=tuple(value.node for value in inputs),
+        **fields,
     )
 
 
@@ -464,6 +492,91 @@ def trace_method(method: str, n, **options) -> Graph:
     prepared = prepare(method, n, **options)
     return trace(prepared, method=record.name, n=float(n), params=prepared.params,
                  formula=record.formula)
+
+
+def trace_runtime(method: str, **options) -> Graph:
+    r"""The graph of ``method`` with the exponent a run-time input ``n``.
+
+    The method record's :class:`~specshade.lobes.RuntimeForm` computes the per-``n``
+    constants from ``n``, which is first clamped to the method's range (NaN to its lower
+    end): ``min(max(n, low), high)``, written as ``fmin(fmax(n, low), high)``.
+
+    Raises
+    ------
+    ValueError
+        For an unknown method or option, an option that depends on ``n``, or a method
+        without a run-time form.
+
+    Examples
+    --------
+    >>> graph = trace_runtime("schlick")
+    >>> [node.value for node in graph.inputs], graph.n is None
+    (['t', 'n'], True)
+    """
+    from ..lobes import _frozen_options, get_method
+
+    record = get_method(method)
+    if record.runtime is None:
+        raise ValueError(f"method {record.name!r} has no form with a run-time n")
+    _frozen_options(record, options)  # names and value types, as for a fixed n
+    form = record.runtime(**options)
+    recorder = _Recorder()
+    t = Traced(recorder.add("input", value="t"), recorder)
+    n = Traced(recorder.add("input", value="n"), recorder)
+    clamped = clamp_cosine(t)
+    low, high = record.n_range
+    exponent = np.fmin(np.fmax(n, float(low)), float(high))
+    result = form.formula(clamped, *form.arguments(exponent))
+    return _finish(recorder, (t, n), clamped, result, method=record.name, n=None,
+                   params=dict(form.params), formula=record.formula, notes=form.notes)
+
+
+# ---------------------------------------------------------------------------------------------
+# Rewriting a graph by replaying it.
+
+
+def _replay(node: Node, operands: list) -> Traced:
+    """``node``'s operation on traced operands."""
+    op = node.op
+    if op == "select":
+        return _select(node.value, *operands)
+    if op == "gather":
+        table, index = operands
+        return Traced(index.recorder.add("gather", (table.node, index.node)), index.recorder)
+    if op in ("clip", "fma"):
+        return operands[0]._derive(op, *operands)
+    return getattr(np, op)(*operands)
+
+
+def rewrite(graph: Graph, rule, extra_inputs=()) -> Graph:
+    """``graph`` replayed node by node, with ``rule`` deciding replacements.
+
+    ``rule(node, operands, inputs)`` gets each operation node of ``graph``, its operands
+    already replayed (:class:`Traced` values) and the new inputs by name (``extra_inputs``,
+    added after the graph's own); it returns a :class:`Traced` value to stand for the node
+    (written with the operations of a formula), or ``None`` to keep the operation.
+    """
+    recorder = _Recorder()
+    values: dict = {}
+    for node in graph.inputs:
+        values[node] = Traced(recorder.add("input", value=node.value), recorder)
+    inputs = {name: Traced(recorder.add("input", value=name), recorder) for name in extra_inputs}
+    for node in graph.nodes:
+        if node in values:
+            continue
+        if node.op == "constant":
+            values[node] = Traced(recorder.constant(node.value), recorder)
+        elif node.op == "table":
+            values[node] = Traced(recorder.table(node.value), recorder)
+        else:
+            operands = [values[operand] for operand in node.inputs]
+            replaced = rule(node, operands, inputs)
+            values[node] = replaced if replaced is not None else _replay(node, operands)
+    copies = {node: value.node for node, value in values.items()}
+    rewritten = rebuilt(graph, recorder, copies, copies[graph.output])
+    added = tuple(value.node for value in inputs.values())
+    object.__setattr__(rewritten, "inputs", rewritten.inputs + added)
+    return rewritten
 
 
 # ---------------------------------------------------------------------------------------------
@@ -522,6 +635,11 @@ def fuse_multiply_add(graph: Graph) -> Graph:
                                  node.value)
         copies[node] = fused
     output = copies[graph.output]
+    return rebuilt(graph, recorder, copies, output)
+
+
+def rebuilt(graph: Graph, recorder: "_Recorder", copies: dict, output: Node) -> Graph:
+    """A copy of ``graph`` made of ``recorder``'s nodes (``copies`` maps old to new)."""
     kept = _ancestors(output)
     return Graph(
         nodes=tuple(node for node in recorder.nodes if node in kept),
@@ -533,4 +651,6 @@ def fuse_multiply_add(graph: Graph) -> Graph:
         n=graph.n,
         params=dict(graph.params),
         formula=graph.formula,
+        inputs=tuple(copies[node] for node in graph.inputs),
+        notes=graph.notes,
     )

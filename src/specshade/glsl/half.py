@@ -57,12 +57,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..lobes import canonical_name, prepare
-from ..lobes._forms import pow2_linear_form, pow2_schlick_form, schlick_quotient
-from .export import formula_arguments
+from ..codegen.evaluate import evaluate
+from .export import cross_form, glsl_graph
 
 __all__ = [
-    "CROSS_FORMS",
     "FP16_TABLE_CASES",
     "fp16_error_table",
     "fp16_lobe",
@@ -70,7 +68,6 @@ __all__ = [
 ]
 
 HALF = np.float16
-CROSS_FORMS = (schlick_quotient, pow2_schlick_form, pow2_linear_form)
 FP16_TABLE_CASES = (
     ("exact", 8.0, {}),
     ("exact", 64.0, {}),
@@ -83,37 +80,6 @@ FP16_TABLE_CASES = (
     ("pow2-linear", 256.0, {"squarings": 3}),
     ("lyon", 64.0, {}),
 )
-
-
-def _half_args(args):
-    """The formula's constants as a mediump shader holds them: arrays (tables) in fp16;
-    Python scalars stay Python scalars, which numpy rounds to float16 at each use."""
-    return tuple(a.astype(HALF) if isinstance(a, np.ndarray) else a for a in args)
-
-
-def _square(y, count):
-    for _ in range(int(count)):
-        y = y * y
-    return y
-
-
-def _cross_form(prepared, x, u, args):
-    """The ``spec_lobe_nh`` body: the formula with ``u`` in place of ``1 - x``."""
-    names = formula_arguments(prepared)
-    a = dict(zip(names, args, strict=True))
-    floor = a.get("floor")
-    if prepared.formula is schlick_quotient:
-        return x / (1.0 + a["c"] * u)
-    if prepared.formula is pow2_schlick_form:
-        q = x / (1.0 + a["c"] * u)
-        base = q if floor is None else np.where(q < floor, 0.0, q).astype(q.dtype)
-        return _square(base, a["squarings"])
-    base = 1.0 - a["slope"] * u
-    if floor is None:
-        base = np.maximum(base, 0.0)
-    else:
-        base = np.where(base < floor, 0.0, base).astype(base.dtype)
-    return _square(base, a["squarings"])
 
 
 def _half_dot(a, b):
@@ -144,8 +110,11 @@ def _unit_pairs(theta: np.ndarray, seed: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def fp16_lobe(method: str, n, theta, *, one_minus_t: str = "direct", inputs: str = "vectors",
-              seed: int = 1, **options) -> np.ndarray:
+              seed: int = 1, arccos: str = "polynomial", **options) -> np.ndarray:
     """The lobe at angles ``theta`` as a mediump shader computes it (float16 result).
+
+    The graph is the one :func:`specshade.glsl.export_lobe` prints, evaluated with every
+    constant and operation in fp16 (:func:`specshade.codegen.evaluate.evaluate`).
 
     Parameters
     ----------
@@ -154,17 +123,19 @@ def fp16_lobe(method: str, n, theta, *, one_minus_t: str = "direct", inputs: str
     theta
         Angles between $N$ and $H$, radians, in $[0, \\pi/2]$.
     one_minus_t
-        ``"direct"`` (``spec_lobe(dot(N, H))``) or ``"cross"`` (``spec_lobe_nh(N, H)``,
-        for the methods written around $1 - t$; the others compute as ``"direct"``).
+        ``"direct"`` (``spec_lobe(dot(N, H))``) or ``"cross"`` (``spec_lobe_nh(N, H)``;
+        methods without $1 - t$ compute as ``"direct"``).
     inputs
         ``"vectors"`` or ``"cosine"`` (module notes).
+    arccos
+        As for :func:`specshade.glsl.export_lobe`.
     """
     if one_minus_t not in ("direct", "cross"):
         raise ValueError(f"one_minus_t = {one_minus_t!r} must be 'direct' or 'cross'")
     if inputs not in ("vectors", "cosine"):
         raise ValueError(f"inputs = {inputs!r} must be 'vectors' or 'cosine'")
-    prepared = prepare(canonical_name(method), n, **options)
-    args = _half_args(prepared.args)
+    graph = glsl_graph(method, n, arccos=arccos, **options)
+    crossed = cross_form(graph) if one_minus_t == "cross" else None
     theta = np.asarray(theta, dtype=np.float64).reshape(-1)
     with np.errstate(all="ignore"):
         if inputs == "cosine":
@@ -174,21 +145,15 @@ def fp16_lobe(method: str, n, theta, *, one_minus_t: str = "direct", inputs: str
             normals64, halfways64 = _unit_pairs(theta, seed)
             normals, halfways = normals64.astype(HALF), halfways64.astype(HALF)
             t = _half_dot(normals, halfways)
-        lit = t >= 0.0
-        x = np.where(lit, np.minimum(t, HALF(1.0)), HALF(0.0)).astype(HALF)
-        if one_minus_t == "cross" and prepared.formula in CROSS_FORMS:
-            if normals is None:  # from the cosine alone: 1 - t = sin^2 / (1 + t)
-                sine = np.sin(theta).astype(HALF)
-                squared = sine * sine
-            else:
-                c = _half_cross(normals, halfways)
-                squared = _half_dot(c, c)
-            u = np.minimum(squared / (HALF(1.0) + x), HALF(1.0))
-            y = _cross_form(prepared, x, u, args)
+        if crossed is None:
+            return evaluate(graph, t, dtype=HALF)
+        if normals is None:  # from the cosine alone: |N x H|^2 = sin^2
+            sine = np.sin(theta).astype(HALF)
+            squared = sine * sine
         else:
-            y = prepared.formula(x, *args)
-        y = np.where(lit, np.clip(y, 0.0, 1.0), 0.0)
-    return np.asarray(y, dtype=HALF)
+            c = _half_cross(normals, halfways)
+            squared = _half_dot(c, c)
+        return evaluate(crossed, t, dtype=HALF, s=squared)
 
 
 def fp16_max_relative_error(method: str, n, *, one_minus_t: str = "direct",

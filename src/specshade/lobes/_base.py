@@ -67,6 +67,37 @@ class Prepared:
 
 
 @dataclass(frozen=True)
+class RuntimeForm:
+    r"""A lobe method with the exponent as a run-time value (a shader's ``uniform float n``).
+
+    ``formula(t, *arguments(n))`` evaluates the lobe, with ``n`` already clamped to the
+    method's range. ``arguments`` computes the per-``n`` constants from ``n`` with the
+    operations a formula may use (:mod:`specshade._ops`), so it runs on numpy arrays of
+    exponents and on a traced ``n`` alike: the shader computes them as written here.
+
+    Attributes
+    ----------
+    formula
+        The formula, often the fixed-``n`` one.
+    arguments
+        ``arguments(n) -> tuple`` of the formula's arguments after ``t``.
+    params
+        The options that shape the code (for comments and listings).
+    notes
+        How each constant follows ``n`` and what that costs (measured), one line each.
+    """
+
+    formula: Callable[..., Any]
+    arguments: Callable[[Any], tuple]
+    params: Mapping
+    notes: tuple = ()
+
+    def __post_init__(self):
+        object.__setattr__(self, "params", frozen_value(dict(self.params)))
+        object.__setattr__(self, "notes", tuple(self.notes))
+
+
+@dataclass(frozen=True)
 class LobeMethod:
     """One approximation of ``t**n``.
 
@@ -89,6 +120,11 @@ class LobeMethod:
         One line for listings.
     free_parameter
         The name of the parameter the fitter adjusts (``None`` where there is none).
+    n_range
+        The exponents the method accepts.
+    runtime
+        ``runtime(**options) -> RuntimeForm``: the method with ``n`` a run-time value
+        (``None`` where it has no such form); it refuses options that depend on ``n``.
     """
 
     name: str
@@ -101,3 +137,4 @@ class LobeMethod:
     free_parameter: str | None = None
     n_range: tuple[float, float] = (1.0, 1024.0)
     notes: str = field(default="")
+    runtime: Callable[..., RuntimeForm] | None = None

@@ -94,6 +94,28 @@ def horner(x, coefficients):
     return y
 
 
+# Cephes' asinf: asin(x) = x + x z P(z), z = x^2, |x| <= 1/2 (S. L. Moshier, Cephes Math
+# Library, asinf.c), highest degree first.
+ASIN_COEFFICIENTS = (4.2163199048e-2, 2.4181311049e-2, 4.5470025998e-2, 7.4953002686e-2,
+                     1.6666752422e-1)
+HALF_PI_FLOAT32 = float(np.float32(math.pi / 2))
+
+
+def arccos_cephes(x, one_minus_x):
+    r"""$rccos x$ for $x \in [0, 1]$ with Cephes' single-precision ``asinf`` polynomial:
+    $2 rcsin\sqrt{(1 - x)/2}$ above 1/2 (from ``one_minus_x``, which a caller may compute
+    without cancellation), $\pi/2 - rcsin x$ below; about 2 ulps wherever ``sqrt`` and
+    the arithmetic are accurate, for one square root and six multiply-adds.
+
+    Shader languages give ``acos`` no precision requirement (Mesa's errs by up to
+    $1.6 \cdot 10^{-4}$ rad), so the shader exports compute the angle with this.
+    """
+    z = where_less(0.5, x, 0.5 * one_minus_x, x * x)
+    s = where_less(0.5, x, np.sqrt(z), x)
+    a = horner(z, ASIN_COEFFICIENTS) * z * s + s
+    return where_less(0.5, x, 2.0 * a, HALF_PI_FLOAT32 - a)
+
+
 @jitable
 def clip_unit(y):
     """Clamp to [0, 1] (two comparisons)."""

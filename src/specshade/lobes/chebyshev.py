@@ -19,10 +19,12 @@ J. C. Mason and D. C. Handscomb, Chebyshev Polynomials, Chapman & Hall, 2003, ch
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.polynomial import chebyshev as cheb
 
-from ._base import LobeMethod, Prepared
+from ._base import LobeMethod, Prepared, RuntimeForm
 from ._forms import check_integer_option, check_positive_float, clip_unit, horner
 from .._ops import where_less
 
@@ -49,9 +51,53 @@ def chebyshev_formula(t, t_c, scale, offset, coefficients_high_first):
     return clip_unit(where_less(t, t_c, 0.0, y))
 
 
-def _prepare(n: float, degree: int = 6, cutoff: float = 1e-3) -> Prepared:
+def clenshaw(x, coefficients_low_first):
+    r"""$\sum_k c_k T_k(x)$ by Clenshaw's recurrence, with the operations of a formula."""
+    c = [float(v) for v in coefficients_low_first]
+    if len(c) == 1:
+        return c[0]
+    b1, b2 = c[-1], None
+    for ck in reversed(c[1:-1]):
+        b = 2.0 * x * b1 + ck if b2 is None else 2.0 * x * b1 - b2 + ck
+        b2, b1 = b1, b
+    return x * b1 + c[0] if b2 is None else x * b1 - b2 + c[0]
+
+
+def chebyshev_runtime_arguments(n, cutoff: float, fit) -> tuple:
+    r"""The formula's arguments from a run-time ``n``: $t_c = 2^{\log_2(\mathrm{cutoff})/n}$,
+    the map onto [-1, 1], and each power coefficient as a Chebyshev series in $1/n$ (``fit``,
+    a :class:`specshade.fitting.runtime.CoefficientFit`)."""
+    t_c = np.exp2(math.log2(cutoff) / n)
+    scale = 2.0 / (1.0 - t_c)
+    offset = -(1.0 + t_c) / (1.0 - t_c)
+    s_low, s_high = fit.domain
+    sigma = (2.0 / (s_high - s_low)) * (1.0 / n) + (-2.0 * s_low / (s_high - s_low) - 1.0)
+    coefficients = tuple(clenshaw(sigma, row) for row in fit.series)
+    return (t_c, scale, offset, tuple(reversed(coefficients)))
+
+
+def _checked(degree, cutoff) -> tuple:
     degree = check_integer_option("degree", degree, 1, MAX_DEGREE)
     cutoff = check_positive_float("cutoff", cutoff, 0.0, 0.5)
+    return degree, cutoff
+
+
+def _runtime(degree: int = 6, cutoff: float = 1e-3) -> RuntimeForm:
+    from ..fitting.runtime import chebyshev_coefficient_fit
+
+    degree, cutoff = _checked(degree, cutoff)
+    fit = chebyshev_coefficient_fit(degree, cutoff)
+    return RuntimeForm(
+        chebyshev_formula,
+        lambda n: chebyshev_runtime_arguments(n, cutoff, fit),
+        {"degree": degree, "cutoff": cutoff},
+        (f"Coefficients: Chebyshev series of degree {fit.fit_degree} in 1/n; the lobe moves "
+         f"by at most {fit.max_lobe_deviation:.2g} from the fixed-n one over n in [1, 1024].",),
+    )
+
+
+def _prepare(n: float, degree: int = 6, cutoff: float = 1e-3) -> Prepared:
+    degree, cutoff = _checked(degree, cutoff)
     t_c, scale, offset, power = chebyshev_power_coefficients(n, degree, cutoff)
     coefficients = tuple(float(c) for c in power[::-1])
     return Prepared(
@@ -69,4 +115,5 @@ METHOD = LobeMethod(
     options={"degree": 6, "cutoff": 1e-3},
     prepare=_prepare,
     description="Chebyshev fit of t**n on [cutoff**(1/n), 1], Horner-evaluated, 0 below",
+    runtime=_runtime,
 )

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._base import LobeMethod, Prepared
+from ._base import LobeMethod, Prepared, RuntimeForm
 
 
 def exact_formula(t, n):
@@ -19,7 +19,16 @@ def exact_formula(t, n):
 
 
 def _prepare(n: float) -> Prepared:
-    return Prepared(exact_formula, (n,), {})
+    return Prepared(exact_formula, exact_arguments(n), {})
+
+
+def exact_arguments(n):
+    """The formula's constant: ``n`` itself."""
+    return (n,)
+
+
+def _runtime() -> RuntimeForm:
+    return RuntimeForm(exact_formula, exact_arguments, {}, ("n: the exponent itself.",))
 
 
 METHOD = LobeMethod(
@@ -30,4 +39,5 @@ METHOD = LobeMethod(
     options={},
     prepare=_prepare,
     description="the exact lobe t**n by pow (the reference every method is measured against)",
+    runtime=_runtime,
 )

@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._base import LobeMethod, Prepared
+from ._base import LobeMethod, Prepared, RuntimeForm
 from .._ops import where_less
 from .._validation import short_repr
 
@@ -66,18 +66,42 @@ def kuijk_blake_formula(t, a, inner, outer, b):
     return np.maximum(where_less(alpha, a, near, far), 0.0)
 
 
-def _prepare(n: float, constants: str = "corrected") -> Prepared:
-    if constants not in CONSTANTS:
-        raise ValueError(
-            f"option constants = {short_repr(constants)} must be one of {', '.join(CONSTANTS)}"
-        )
+def kuijk_blake_arguments(n, constants: str = "corrected") -> tuple:
+    """The formula's constants ``(a, 1/(ab), 1/(b(b - a)), b)`` from ``n``: a Python number
+    or a run-time value (numpy array, traced), for which the test is a select."""
     a, b = kuijk_blake_constants(n, constants)
     inner = 1.0 / (a * b)
     # With the printed (swapped) pair b < a: the far piece is never reached for alpha < a and
     # is 0 beyond, since min(alpha, b) = b there.
-    outer = 1.0 / (b * (b - a)) if b > a else 0.0
-    return Prepared(
-        kuijk_blake_formula, (a, inner, outer, b), {"a": a, "b": b, "constants": constants}
+    if isinstance(a, float):
+        outer = 1.0 / (b * (b - a)) if b > a else 0.0
+    else:
+        outer = where_less(a, b, 1.0 / (b * (b - a)), np.float32(0.0))
+    return a, inner, outer, b
+
+
+def _checked_constants(constants) -> str:
+    if constants not in CONSTANTS:
+        raise ValueError(
+            f"option constants = {short_repr(constants)} must be one of {', '.join(CONSTANTS)}"
+        )
+    return constants
+
+
+def _prepare(n: float, constants: str = "corrected") -> Prepared:
+    constants = _checked_constants(constants)
+    arguments = kuijk_blake_arguments(n, constants)
+    a, b = arguments[0], arguments[3]
+    return Prepared(kuijk_blake_formula, arguments, {"a": a, "b": b, "constants": constants})
+
+
+def _runtime(constants: str = "corrected") -> RuntimeForm:
+    constants = _checked_constants(constants)
+    return RuntimeForm(
+        kuijk_blake_formula,
+        lambda n: kuijk_blake_arguments(n, constants),
+        {"constants": constants},
+        ("a(n), b(n): the closed forms, computed in float32.",),
     )
 
 
@@ -90,4 +114,5 @@ METHOD = LobeMethod(
     options={"constants": "corrected"},
     prepare=_prepare,
     description="Kuijk-Blake piecewise quadratic in the angle (needs arccos)",
+    runtime=_runtime,
 )

@@ -24,7 +24,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from ._base import LobeMethod, Prepared
+from ._base import LobeMethod, Prepared, RuntimeForm
 from ._forms import check_integer_option
 from .._ops import gather
 from .._validation import short_repr
@@ -92,18 +92,77 @@ def table_row(n: float, samples: int) -> np.ndarray:
     return row
 
 
+def _read_linear(table, start, i, f):
+    """Linear interpolation at sample ``i`` plus ``f`` of the row from entry ``start``."""
+    index = start + i
+    y0 = gather(table, index)
+    y1 = gather(table, index + 1.0)
+    return y0 + f * (y1 - y0)
+
+
+def lut_runtime_linear_formula(t, table, last, start, weight):
+    r"""The whole table with a run-time ``n``: rows $\lfloor n \rfloor$ and
+    $\lfloor n \rfloor + 1$ (from entry ``start``), each read at ``t`` as
+    :func:`lut_linear_formula` reads its row, blended with ``weight`` =
+    $n - \lfloor n \rfloor$."""
+    x = t * last
+    i = np.minimum(np.floor(x), last - 1.0)
+    f = x - i
+    low = _read_linear(table, start, i, f)
+    high = _read_linear(table, start + (last + 1.0), i, f)
+    return (1.0 - weight) * low + weight * high
+
+
+def lut_runtime_nearest_formula(t, table, last, start, weight):
+    """As :func:`lut_runtime_linear_formula`, with the nearest sample of each row."""
+    i = np.floor(t * last + 0.5)
+    low = gather(table, start + i)
+    high = gather(table, (start + (last + 1.0)) + i)
+    return (1.0 - weight) * low + weight * high
+
+
+# A run-time n indexes the flat table with float32 integers, exact up to 2^24.
+RUNTIME_MAX_SAMPLES = (1 << 24) // int(N_HIGH)
+
+
+def lut_runtime_arguments(n, table: np.ndarray, samples: int) -> tuple:
+    r"""``(table, S - 1, start, weight)``: the row of $\lfloor n \rfloor$ (at most 255, so
+    that the row above exists) starts at entry $(\lfloor n \rfloor - 1) S$."""
+    lower = np.minimum(np.floor(n), N_HIGH - 1.0)
+    return (table, float(samples - 1), (lower - 1.0) * float(samples), n - lower)
+
+
+def _checked(samples, interpolation, high: int = MAX_SAMPLES) -> tuple:
+    samples = check_integer_option("samples", samples, 2, high)
+    if interpolation not in INTERPOLATIONS:
+        raise ValueError(
+            f"option interpolation = {short_repr(interpolation)} must be one of "
+            f"{', '.join(INTERPOLATIONS)}"
+        )
+    return samples, interpolation
+
+
+def _runtime(samples: int = 1024, interpolation: str = "linear") -> RuntimeForm:
+    samples, interpolation = _checked(samples, interpolation, RUNTIME_MAX_SAMPLES)
+    table = lookup_table(samples).reshape(-1)
+    formula = (lut_runtime_linear_formula if interpolation == "linear"
+               else lut_runtime_nearest_formula)
+    return RuntimeForm(
+        formula,
+        lambda n: lut_runtime_arguments(n, table, samples),
+        {"samples": samples, "interpolation": interpolation},
+        (f"The whole {int(N_HIGH)} x {samples} table; rows floor(n) and floor(n) + 1 "
+         "blended.",),
+    )
+
+
 def _prepare(n: float, samples: int = 1024, interpolation: str = "linear") -> Prepared:
     if not N_LOW <= n <= N_HIGH:
         raise ValueError(
             f"specular exponent n = {n!r} is outside the lookup table's range "
             f"[{N_LOW:g}, {N_HIGH:g}]"
         )
-    samples = check_integer_option("samples", samples, 2, MAX_SAMPLES)
-    if interpolation not in INTERPOLATIONS:
-        raise ValueError(
-            f"option interpolation = {short_repr(interpolation)} must be one of "
-            f"{', '.join(INTERPOLATIONS)}"
-        )
+    samples, interpolation = _checked(samples, interpolation)
     formula = lut_linear_formula if interpolation == "linear" else lut_nearest_formula
     return Prepared(
         formula,
@@ -125,4 +184,5 @@ METHOD = LobeMethod(
     prepare=_prepare,
     description="2-D lookup table over n in [1, 256] and t (1 MiB float32 by default)",
     n_range=(N_LOW, N_HIGH),
+    runtime=_runtime,
 )

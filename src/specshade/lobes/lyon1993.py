@@ -19,16 +19,32 @@ Apple Technical Report #43, 1993.
 
 from __future__ import annotations
 
-from ._base import LobeMethod, Prepared
+from ._base import LobeMethod, Prepared, RuntimeForm
 from ._forms import check_integer_option, pow2_linear_form, squaring_floor
 
 MAX_K = 10
 
 
+def lyon_arguments(n, k: int):
+    """The slope $n / 2^k$ (a multiplication by the exact $2^{-k}$), ``k`` squarings, and
+    the flush floor."""
+    return (n * 0.5**k, k, squaring_floor(k))
+
+
 def _prepare(n: float, k: int = 2) -> Prepared:
     k = check_integer_option("k", k, 0, MAX_K)
-    slope = n / 2.0**k
-    return Prepared(pow2_linear_form, (slope, k, squaring_floor(k)), {"k": k, "slope": slope})
+    arguments = lyon_arguments(n, k)
+    return Prepared(pow2_linear_form, arguments, {"k": k, "slope": arguments[0]})
+
+
+def _runtime(k: int = 2) -> RuntimeForm:
+    k = check_integer_option("k", k, 0, MAX_K)
+    return RuntimeForm(
+        pow2_linear_form,
+        lambda n: lyon_arguments(n, k),
+        {"k": k},
+        (f"slope = n / 2^{k}; {k} squarings (option k).",),
+    )
 
 
 METHOD = LobeMethod(
@@ -40,4 +56,5 @@ METHOD = LobeMethod(
     options={"k": 2},
     prepare=_prepare,
     description="Lyon's chord method (1 - n(1-t)/2^k)^(2^k): k squarings, no division",
+    runtime=_runtime,
 )

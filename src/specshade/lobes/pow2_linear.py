@@ -20,7 +20,7 @@ from __future__ import annotations
 
 from ._base import LobeMethod, Prepared
 from ._forms import pow2_linear_form, squaring_floor
-from .pow2_schlick import DEFAULT_TARGET_ERROR, prepare_pow2
+from .pow2_schlick import DEFAULT_MAX_SQUARINGS, DEFAULT_TARGET_ERROR, prepare_pow2, runtime_pow2
 
 
 def _prepare(
@@ -39,6 +39,12 @@ def _prepare(
     )
 
 
+def _runtime(squarings=None, k=None, target_error=DEFAULT_TARGET_ERROR,
+             max_squarings=DEFAULT_MAX_SQUARINGS, epicenter=0.6):
+    return runtime_pow2("pow2-linear", pow2_linear_form, lambda k: k, squarings, k,
+                        target_error, max_squarings, epicenter)
+
+
 METHOD = LobeMethod(
     name="pow2-linear",
     formula=r"\max(0, 1 - k(1 - t))^{2^j},\ k = k^*(n, j)",
@@ -54,4 +60,5 @@ METHOD = LobeMethod(
     prepare=_prepare,
     description="Lyon's shape with a fitted slope: max(0, 1 - k(1-t))^(2^j), no division",
     free_parameter="k",
+    runtime=_runtime,
 )

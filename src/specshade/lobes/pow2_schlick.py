@@ -32,7 +32,7 @@ The source paper, formula (4), reconstructed; Schlick (1994).
 
 from __future__ import annotations
 
-from ._base import LobeMethod, Prepared
+from ._base import LobeMethod, Prepared, RuntimeForm
 from ._forms import (
     check_integer_option,
     check_lobe_parameter,
@@ -40,10 +40,19 @@ from ._forms import (
     pow2_schlick_form,
     squaring_floor,
 )
+from .scaled_schlick import check_runtime_fit
 from .._validation import validate_epicenter
 
 MAX_SQUARINGS = 10
 DEFAULT_TARGET_ERROR = 1.0 / 255.0
+DEFAULT_MAX_SQUARINGS = 5
+# The number of squarings when n is a run-time value: it is the shape of the code, and a
+# branch on n would diverge between pixels of different materials. 3 is the largest j that
+# the policy picks for n <= 256 (every larger n meets the 1/255 target with it); its cost is
+# a larger error at small n (2.0 % at n = 1, where j = 0 would be exact).
+RUNTIME_SQUARINGS = 3
+# The shipped tables hold j = 0..5; the run-time functions of n are fitted to them.
+RUNTIME_MAX_SQUARINGS = 5
 
 
 def prepare_pow2(name, n, k, squarings, target_error, max_squarings, epicenter):
@@ -64,12 +73,43 @@ def prepare_pow2(name, n, k, squarings, target_error, max_squarings, epicenter):
     return k, squarings
 
 
+def runtime_pow2(name, form, constant, squarings, k, target_error, max_squarings, epicenter):
+    """Shared run-time-``n`` form of ``pow2-schlick`` and ``pow2-linear``: ``j`` fixed by
+    ``squarings``, ``k`` a function of ``n`` fitted to the tables; ``constant(k)`` is the
+    formula's constant."""
+    from ..fitting.runtime import parameter_fit, parameter_notes, runtime_parameter
+
+    check_runtime_fit(name, "k", k, epicenter)
+    for option, value, default in (("target_error", target_error, DEFAULT_TARGET_ERROR),
+                                   ("max_squarings", max_squarings, DEFAULT_MAX_SQUARINGS)):
+        if value != default:
+            raise ValueError(
+                f"option {option} picks j for one n; with a run-time n, j is option squarings"
+            )
+    j = RUNTIME_SQUARINGS if squarings is None else squarings
+    j = check_integer_option("squarings", j, 0, RUNTIME_MAX_SQUARINGS)
+    fit = parameter_fit(name, j)
+    floor = squaring_floor(j)
+    return RuntimeForm(
+        form,
+        lambda n: (constant(runtime_parameter(fit, n)), j, floor),
+        {"squarings": j},
+        (f"j = {j} squarings for every n (option squarings).",) + parameter_notes(fit, "k"),
+    )
+
+
+def _runtime(squarings=None, k=None, target_error=DEFAULT_TARGET_ERROR,
+             max_squarings=DEFAULT_MAX_SQUARINGS, epicenter=0.6) -> RuntimeForm:
+    return runtime_pow2("pow2-schlick", pow2_schlick_form, lambda k: k - 1.0, squarings, k,
+                        target_error, max_squarings, epicenter)
+
+
 def _prepare(
     n: float,
     squarings: int | None = None,
     k: float | None = None,
     target_error: float = DEFAULT_TARGET_ERROR,
-    max_squarings: int = 5,
+    max_squarings: int = DEFAULT_MAX_SQUARINGS,
     epicenter: float = 0.6,
 ) -> Prepared:
     k, j = prepare_pow2(
@@ -96,4 +136,5 @@ METHOD = LobeMethod(
     prepare=_prepare,
     description="formula (4): (t/(k - k t + t))^(2^j), j squarings, minimax-fitted k",
     free_parameter="k",
+    runtime=_runtime,
 )

@@ -26,7 +26,7 @@ import math
 
 import numpy as np
 
-from ._base import LobeMethod, Prepared
+from ._base import LobeMethod, Prepared, RuntimeForm
 from ._forms import square_repeatedly, squaring_floor
 from .._ops import literal, where_less
 from .._validation import short_repr
@@ -54,14 +54,63 @@ def power_angle_formula(t, scale, squarings, floor):
     return square_repeatedly(where_less(c, floor, literal(0.0, t), c), squarings)
 
 
-def _prepare(n: float, k: int | None = None) -> Prepared:
-    if k is None:
-        k = power_angle_k(n)
+# With a run-time n and the rule for k, k is at most 32 (n <= 1024): five doublings.
+RUNTIME_DOUBLINGS = 5
+
+
+def power_angle_runtime_formula(t, scale, k, floor):
+    r""":func:`power_angle_formula` with $k$ a run-time value: one squaring for each power
+    of two $2^i < k$, $i < 5$, as a select (no branch on ``n``)."""
+    angle = np.minimum(scale * np.arccos(t), literal(HALF_PI, t))
+    c = np.cos(angle)
+    y = where_less(c, floor, literal(0.0, t), c)
+    for i in range(RUNTIME_DOUBLINGS):
+        y = where_less(float(2**i), k, y * y, y)
+    return y
+
+
+def power_angle_runtime_arguments(n):
+    r"""The rule for ``k`` (the power of two at or above $\sqrt n$) by doublings while
+    $k^2 < n$, the scale $\sqrt{n/k}$ and the flush floor $2^{-126/k}$."""
+    one = np.float32(1.0)
+    k = where_less(one, n, np.float32(2.0), one)
+    for _ in range(RUNTIME_DOUBLINGS - 1):
+        k = where_less(k * k, n, 2.0 * k, k)
+    return (np.sqrt(n / k), k, np.exp2(-126.0 / k))
+
+
+def _checked_k(k) -> int:
     if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 1 or k > MAX_K or (
         int(k) & (int(k) - 1)
     ):
         raise ValueError(f"option k = {short_repr(k)} must be a power of two in [1, {MAX_K}]")
-    k = int(k)
+    return int(k)
+
+
+def _runtime(k: int | None = None) -> RuntimeForm:
+    if k is None:
+        return RuntimeForm(
+            power_angle_runtime_formula,
+            power_angle_runtime_arguments,
+            {},
+            ("k: the power of two at or above sqrt(n), by doublings; one squaring per power "
+             "of two below k.",),
+        )
+    k = _checked_k(k)
+    squarings = k.bit_length() - 1
+    floor = squaring_floor(squarings)
+    return RuntimeForm(
+        power_angle_formula,
+        lambda n: (np.sqrt(n / float(k)), squarings, floor),
+        {"k": k},
+        (f"k = {k} (option k); scale sqrt(n / k).",),
+    )
+
+
+def _prepare(n: float, k: int | None = None) -> Prepared:
+    if k is None:
+        k = power_angle_k(n)
+    k = _checked_k(k)
     squarings = k.bit_length() - 1
     return Prepared(
         power_angle_formula,
@@ -78,4 +127,5 @@ METHOD = LobeMethod(
     options={"k": None},
     prepare=_prepare,
     description="cos^k(theta*sqrt(n/k)), k a power of two near sqrt(n): needs arccos and cos",
+    runtime=_runtime,
 )

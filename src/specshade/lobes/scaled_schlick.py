@@ -22,7 +22,7 @@ The source paper, formula (3); Schlick (1994).
 
 from __future__ import annotations
 
-from ._base import LobeMethod, Prepared
+from ._base import LobeMethod, Prepared, RuntimeForm
 from ._forms import check_lobe_parameter, schlick_quotient
 from .._validation import validate_epicenter
 
@@ -37,6 +37,37 @@ def _prepare(n: float, a: float | None = None, epicenter: float = 0.6) -> Prepar
     return Prepared(schlick_quotient, (a - 1.0,), {"a": a})
 
 
+def check_runtime_fit(name: str, fixed: str, value, epicenter) -> None:
+    """Refuse, for a run-time ``n``, a fitted parameter given by value and an epicenter other
+    than the shipped tables' 0.6 (the functions of ``n`` are fitted to those tables)."""
+    if value is not None:
+        raise ValueError(
+            f"option {fixed} of {name!r} depends on n: it cannot be fixed when n is a run-time "
+            f"value"
+        )
+    if validate_epicenter(epicenter) != RUNTIME_EPICENTER:
+        raise ValueError(
+            f"a run-time n uses the shipped tables, fitted for epicenter {RUNTIME_EPICENTER}, "
+            f"not {epicenter!r}"
+        )
+
+
+RUNTIME_EPICENTER = 0.6
+
+
+def _runtime(a: float | None = None, epicenter: float = 0.6) -> RuntimeForm:
+    from ..fitting.runtime import parameter_fit, parameter_notes, runtime_parameter
+
+    check_runtime_fit("scaled-schlick", "a", a, epicenter)
+    fit = parameter_fit("scaled-schlick", None)
+    return RuntimeForm(
+        schlick_quotient,
+        lambda n: (runtime_parameter(fit, n) - 1.0,),
+        {},
+        parameter_notes(fit, "a"),
+    )
+
+
 METHOD = LobeMethod(
     name="scaled-schlick",
     formula=r"t / (a - a t + t),\ a = a^*(n)\ \text{(minimax on the epicenter)}",
@@ -46,4 +77,5 @@ METHOD = LobeMethod(
     prepare=_prepare,
     description="formula (3): Schlick's lobe t/(a - a t + t) with a minimax-fitted a",
     free_parameter="a",
+    runtime=_runtime,
 )

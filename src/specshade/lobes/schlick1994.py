@@ -12,13 +12,21 @@ pp. 385-387, 1994.
 
 from __future__ import annotations
 
-from ._base import LobeMethod, Prepared
+from ._base import LobeMethod, Prepared, RuntimeForm
 from ._forms import schlick_quotient
 
 
+def schlick_arguments(n):
+    """$t / (n - n t + t) = t / (1 + (n - 1)(1 - t))$: the constant $c = n - 1$."""
+    return (n - 1.0,)
+
+
 def _prepare(n: float) -> Prepared:
-    # $t / (n - n t + t) = t / (1 + (n - 1)(1 - t))$: $n - 1$ is per-material set-up.
-    return Prepared(schlick_quotient, (n - 1.0,), {})
+    return Prepared(schlick_quotient, schlick_arguments(n), {})
+
+
+def _runtime() -> RuntimeForm:
+    return RuntimeForm(schlick_quotient, schlick_arguments, {}, ("c = n - 1.",))
 
 
 METHOD = LobeMethod(
@@ -29,4 +37,5 @@ METHOD = LobeMethod(
     options={},
     prepare=_prepare,
     description="Schlick's rational lobe t/(n - n t + t): one division, no angle",
+    runtime=_runtime,
 )

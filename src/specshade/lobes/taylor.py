@@ -25,7 +25,7 @@ from math import factorial
 
 import numpy as np
 
-from ._base import LobeMethod, Prepared
+from ._base import LobeMethod, Prepared, RuntimeForm
 from ._forms import check_integer_option, clip_unit, horner
 
 MAX_TERMS = 12
@@ -54,6 +54,66 @@ def taylor_formula(t, coefficients_high_first):
     return clip_unit(horner(u, coefficients_high_first))
 
 
+def taylor_polynomials(terms: int) -> list[list[Fraction]]:
+    r"""Each coefficient $g_m(n)$ of the Taylor series as a polynomial in $n$ (lowest first).
+
+    The same recurrence as :func:`specshade.lobes.taylor.taylor_coefficients`, on
+    polynomials with rational coefficients:
+    $g_m = \frac1m \sum_{k=1}^m f_k\,(k n + k - m)\,g_{m-k}$.
+
+    Examples
+    --------
+    >>> [[str(c) for c in g] for g in taylor_polynomials(3)]
+    [['1'], ['0', '-1/2'], ['0', '-1/12', '1/8']]
+    """
+    f = [Fraction((-1) ** k, factorial(2 * k)) for k in range(terms)]
+    g: list[list[Fraction]] = [[Fraction(1)]]
+    for m in range(1, terms):
+        total = [Fraction(0)] * (m + 1)
+        for k in range(1, m + 1):
+            previous = g[m - k]
+            # (k n + (k - m)) * previous
+            for i, c in enumerate(previous):
+                total[i] += f[k] * (k - m) * c
+                total[i + 1] += f[k] * k * c
+        g.append([c / m for c in total])
+    return g
+
+
+def taylor_polynomial_bound(terms: int, n_high: float = 1024.0) -> float:
+    """The largest $|g_m(n)|$ over $n \\in [1, n_{high}]$ (for the fp16 range check)."""
+    n = np.geomspace(1.0, n_high, 257)
+    largest = 0.0
+    for polynomial in taylor_polynomials(terms):
+        values = np.polynomial.polynomial.polyval(n, [float(c) for c in polynomial])
+        largest = max(largest, float(np.abs(values).max()))
+    return largest
+
+
+def polynomial_of_n(n, lowest_first) -> object:
+    """A polynomial with float coefficients (lowest degree first) at ``n``, by Horner, its
+    vanishing low terms written as factors of ``n``."""
+    coefficients = [float(c) for c in lowest_first]
+    zeros = 0
+    while zeros < len(coefficients) - 1 and coefficients[zeros] == 0.0:
+        zeros += 1
+    value = horner(n, tuple(reversed(coefficients[zeros:])))
+    for _ in range(zeros):
+        value = value * n
+    return value
+
+
+def _runtime(terms: int = 3) -> RuntimeForm:
+    terms = check_integer_option("terms", terms, 2, MAX_TERMS)
+    polynomials = taylor_polynomials(terms)
+
+    def arguments(n):
+        return (tuple(polynomial_of_n(n, p) for p in reversed(polynomials)),)
+
+    return RuntimeForm(taylor_formula, arguments, {"terms": terms},
+                       ("g_m(n): Miller's recurrence as exact polynomials in n.",))
+
+
 def _prepare(n: float, terms: int = 3) -> Prepared:
     terms = check_integer_option("terms", terms, 2, MAX_TERMS)
     coefficients = taylor_coefficients(n, terms)
@@ -73,4 +133,5 @@ METHOD = LobeMethod(
     options={"terms": 3},
     prepare=_prepare,
     description="truncated Taylor series of cos^n in the angle: needs arccos, rises again",
+    runtime=_runtime,
 )

@@ -23,8 +23,9 @@ Fitted parameters (``scaled-schlick``, ``pow2-schlick``, ``pow2-linear``)
 
 ``taylor``
     Miller's recurrence makes each coefficient $g_m(n)$ a polynomial of degree $m$ in $n$ with
-    rational coefficients, computed exactly (:func:`taylor_polynomials`): no fit, no error
-    beyond float32 rounding.
+    rational coefficients, computed exactly
+    (:func:`specshade.lobes.taylor.taylor_polynomials`): no fit, no error beyond float32
+    rounding.
 
 The others (``exact``, ``schlick``, ``lyon``, ``power-angle``, ``kuijk-blake``, ``lut``) have
 closed forms in $n$ that the shader evaluates as the numpy path does.
@@ -34,9 +35,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from fractions import Fraction
 from functools import lru_cache
-from math import factorial
 
 import numpy as np
 from numpy.polynomial import chebyshev as cheb
@@ -92,8 +91,29 @@ class ParameterFit:
         return n * np.polyval(self.coefficients, 1.0 / n)
 
 
+def runtime_parameter(fit: ParameterFit, n):
+    r"""The fitted parameter at a run-time ``n``: $n\,p(1/n)$ by Horner, written with the
+    operations of a formula, so that it runs on numpy arrays and on a traced ``n``."""
+    from ..lobes._forms import horner
+
+    return n * horner(1.0 / n, fit.coefficients)
+
+
+def parameter_notes(fit: ParameterFit, symbol: str) -> tuple:
+    """What the cubic of ``fit`` costs, in lines for a shader's comment."""
+    return (
+        f"{symbol}(n): n times a cubic in 1/n fitted to the minimax tables (n = 1..256, "
+        f"epicenter 0.6);",
+        f"  max relative error of {symbol}: {fit.max_parameter_error:.2g} on n = 1..256, "
+        f"{fit.max_extrapolated_parameter_error:.2g} on n in (256, 1024];",
+        f"  the lobe's max relative error on the epicenter over n in [1, 1024]: "
+        f"{100 * fit.max_lobe_error:.3f} % (at most {fit.max_lobe_error_increase:.2g} above "
+        f"the minimax value at each n).",
+    )
+
+
 def _tabulated(method: str, squarings: int | None, n_values) -> np.ndarray:
-    from ..fitting.tables import fitted
+    from .tables import fitted
 
     return np.array([fitted(method, float(n), squarings)[0] for n in n_values])
 
@@ -105,8 +125,8 @@ def _first_order(method: str, squarings: int | None, n) -> np.ndarray:
 
 def _lobe_errors(method: str, squarings: int | None, n_values, parameters):
     """``(errors, minimax_errors)`` of the lobe on the epicenter at each ``n``."""
-    from ..fitting.minimax import error_extrema
-    from ..fitting.tables import fitted
+    from .minimax import error_extrema
+    from .tables import fitted
     from ..lobes import prepare
 
     errors, best = [], []
@@ -246,42 +266,6 @@ def chebyshev_coefficient_fit(degree: int = 6, cutoff: float = 1e-3) -> Coeffici
         if deviation <= CHEBYSHEV_TARGET:
             break
     return best
-
-
-def taylor_polynomials(terms: int) -> list[list[Fraction]]:
-    r"""Each coefficient $g_m(n)$ of the Taylor series as a polynomial in $n$ (lowest first).
-
-    The same recurrence as :func:`specshade.lobes.taylor.taylor_coefficients`, on
-    polynomials with rational coefficients:
-    $g_m = \frac1m \sum_{k=1}^m f_k\,(k n + k - m)\,g_{m-k}$.
-
-    Examples
-    --------
-    >>> [[str(c) for c in g] for g in taylor_polynomials(3)]
-    [['1'], ['0', '-1/2'], ['0', '-1/12', '1/8']]
-    """
-    f = [Fraction((-1) ** k, factorial(2 * k)) for k in range(terms)]
-    g: list[list[Fraction]] = [[Fraction(1)]]
-    for m in range(1, terms):
-        total = [Fraction(0)] * (m + 1)
-        for k in range(1, m + 1):
-            previous = g[m - k]
-            # (k n + (k - m)) * previous
-            for i, c in enumerate(previous):
-                total[i] += f[k] * (k - m) * c
-                total[i + 1] += f[k] * k * c
-        g.append([c / m for c in total])
-    return g
-
-
-def taylor_polynomial_bound(terms: int, n_high: float = UNIFORM_N_RANGE[1]) -> float:
-    """The largest $|g_m(n)|$ over $n \\in [1, n_{high}]$ (for the fp16 range check)."""
-    n = np.geomspace(1.0, n_high, 257)
-    largest = 0.0
-    for polynomial in taylor_polynomials(terms):
-        values = np.polynomial.polynomial.polyval(n, [float(c) for c in polynomial])
-        largest = max(largest, float(np.abs(values).max()))
-    return largest
 
 
 def is_power_of_two(value: float) -> bool:
