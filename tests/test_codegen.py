@@ -527,7 +527,8 @@ WGSL_ROUNDING_SLACK = 2.0**-23 * 4 * 2**5
 
 def wgsl_error(node, value, operands):
     """The largest error the WGSL specification allows each operation ("Floating Point
-    Accuracy"): ``x / y`` 2.5 ulps; ``acos`` inherited from ``atan2`` (4096 ulps); ``cos``
+    Accuracy"): ``x / y`` 2.5 ulps; ``exp2(x)`` $3 + 2|x|$ ulps; ``log2`` absolute
+    $2^{-21}$ on [0.5, 2], else 3 ulps; ``acos`` inherited from ``atan2`` (4096 ulps); ``cos``
     absolute $2^{-11}$ on $[-\\pi, \\pi]$; ``pow(x, y)`` inherited from
     ``exp2(y * log2(x))``, with ``log2`` absolute $2^{-21}$ on [0.5, 2] (else 3 ulps) and
     ``exp2`` $3 + 2|z|$ ulps of its argument $z$."""
@@ -540,6 +541,12 @@ def wgsl_error(node, value, operands):
         return 4096.0 * ulp
     if node.op == "cos":
         return np.full(value.shape, 2.0**-11)
+    if node.op == "exp2":
+        (x,) = (np.asarray(v, dtype=np.float64) for v in operands)
+        return (3.0 + 2.0 * np.abs(x)) * ulp
+    if node.op == "log2":
+        (x,) = (np.asarray(v, dtype=np.float64) for v in operands)
+        return np.where((x >= 0.5) & (x <= 2.0), 2.0**-21, 3.0 * ulp)
     if node.op == "power":
         x, y = (np.asarray(v, dtype=np.float64) for v in operands)
         with np.errstate(all="ignore"):

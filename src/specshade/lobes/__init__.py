@@ -21,7 +21,7 @@ from functools import lru_cache
 import numpy as np
 
 from .._validation import as_cosine_array, clamp_cosine, short_repr, validate_exponent
-from ._base import LobeMethod, Prepared
+from ._base import LobeMethod, Prepared, RuntimeForm
 from . import (
     chebyshev,
     exact,
@@ -41,6 +41,7 @@ __all__ = [
     "METHODS",
     "LobeMethod",
     "Prepared",
+    "RuntimeForm",
     "canonical_name",
     "get_method",
     "method_names",
