@@ -38,6 +38,27 @@ def test_versions_and_aliases(language, version):
     assert status == 0 and stdout == shader_source("schlick", 8, language="metal")
 
 
+@pytest.mark.parametrize("language", LANGUAGES)
+def test_uniform_prints_the_run_time_function(language):
+    status, stdout, stderr = run_main("shader", "--lang", language, "--method",
+                                      "pow2-linear", "--uniform", "--option", "squarings=2")
+    assert status == 0, stderr
+    assert stdout == shader_source("pow2-linear", language=language, uniform=True, squarings=2)
+    assert "run-time n" in stdout
+
+
+def test_glsl_shorthand_takes_a_version():
+    from specshade.glsl import glsl_function
+
+    status, stdout, stderr = run_main("glsl", "--method", "taylor", "--n", "8", "--version",
+                                      "450", "--option", "terms=4")
+    assert status == 0, stderr
+    assert stdout == glsl_function("taylor", 8, terms=4, version="450")
+    assert "precise float" in stdout
+    status, _, stderr = run_main("glsl", "--method", "schlick", "--n", "8", "--version", "460")
+    assert "valid versions are" in assert_one_line_error(status, stderr)
+
+
 @pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler here")
 def test_the_written_c_compiles_and_agrees_with_numpy_bit_for_bit(tmp_path):
     source = tmp_path / "lobe.c"
@@ -72,6 +93,10 @@ def test_the_written_c_compiles_and_agrees_with_numpy_bit_for_bit(tmp_path):
     (("--lang", "c", "--method", "schlick", "--n", "1e400"), "n"),
     (("--lang", "c", "--method", "schlick", "--n", "8", "--option", "k=2"), "accepted options"),
     (("--lang", "glsl", "--version", "330", "--fma", "--method", "schlick", "--n", "8"), "450"),
+    (("--lang", "c", "--method", "schlick", "--n", "8", "--uniform"), "not both"),
+    (("--lang", "c", "--method", "schlick"), "--uniform"),
+    (("--lang", "c", "--method", "pow2-schlick", "--uniform", "--option", "k=2"),
+     "depends on n"),
 ])
 def test_bad_arguments_get_one_line_and_write_nothing(args, fragment, tmp_path):
     out = tmp_path / "lobe.txt"

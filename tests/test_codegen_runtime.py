@@ -38,7 +38,11 @@ from test_codegen import (
 
 # Small tables keep the constant arrays that C, HLSL and GLSL 'array' storage bake in short.
 RUNTIME_OPTIONS = {"lut": {"samples": 16}}
-RUNTIME_CASES = [(method, RUNTIME_OPTIONS.get(method, {})) for method in specshade.method_names()]
+RUNTIME_CASES = [(method, RUNTIME_OPTIONS.get(method, {})) for method in specshade.method_names()
+                 if specshade.get_method(method).runtime is not None]
+# The methods that must have a run-time form (the shader exports promise it for these).
+WITH_RUNTIME = {"exact", "taylor", "chebyshev", "lyon", "power-angle", "lut", "schlick",
+                "kuijk-blake", "scaled-schlick", "pow2-schlick", "pow2-linear"}
 EXPONENTS = np.array([1.0, 1.5, 2.0, 3.0, 7.5, 16.0, 63.0, 64.0, 100.25, 255.5, 256.0, 512.0,
                       1000.0, 1024.0, 0.5, 2000.0, np.nan, -3.0, np.inf], dtype=np.float32)
 T = cosines(1 << 13, seed=3)
@@ -57,6 +61,14 @@ def _direct(method, options, t, n):
         y = np.asarray(form.formula(clamp_cosine(t), *form.arguments(exponent)))
         y = np.broadcast_to(y, t.shape).astype(np.float32)
         return np.where(t >= 0.0, np.clip(y, 0.0, 1.0), 0.0).astype(np.float32)
+
+
+def test_methods_without_a_runtime_form_say_so():
+    assert WITH_RUNTIME <= {method for method, _ in RUNTIME_CASES}
+    for method in specshade.method_names():
+        if specshade.get_method(method).runtime is None:
+            with pytest.raises(ValueError, match="no form with a run-time n"):
+                shader_source(method, language="c", uniform=True)
 
 
 @pytest.mark.parametrize(("method", "options"), RUNTIME_CASES)

@@ -766,14 +766,21 @@ def compare_command(scene, methods_text, n_text, size_text, out_dir, shading, lo
               help="'cross' also prints spec_lobe_nh(N, H) with 1 - N.H = |NxH|^2/(1 + N.H).")
 @click.option("--arccos", type=click.Choice(["polynomial", "builtin"]), default="polynomial",
               show_default=True, help="How methods in the angle compute it.")
+@click.option("--version", "version", default="330", show_default=True, metavar="V",
+              help="The GLSL version: 100, '300 es', 330 or 450.")
 @click.option("--out", "out_path", type=click.Path(dir_okay=False, path_type=Path),
               default=None, help="Write the code here (and a lut's tables beside it, .npy).")
 @_option_option
-def glsl_command(method_name, n_text, uniform, precision, one_minus_t, arccos, out_path,
-                 option_pairs) -> None:
+def glsl_command(method_name, n_text, uniform, precision, one_minus_t, arccos, version,
+                 out_path, option_pairs) -> None:
     """Print METHOD as a self-contained GLSL function float spec_lobe(float t)."""
+    from .codegen.emit import language_for
     from .glsl import export_lobe
 
+    try:
+        language_for("glsl", version)
+    except ValueError as error:
+        raise ArgumentError(str(error)) from None
     record = _method(method_name)
     options = parse_options(option_pairs)
     if uniform and n_text is not None:
@@ -786,7 +793,7 @@ def glsl_command(method_name, n_text, uniform, precision, one_minus_t, arccos, o
     if out_path is not None:
         check_writable_file(out_path)
     lobe = export_lobe(record.name, n, uniform=uniform, precision=precision,
-                       one_minus_t=one_minus_t, arccos=arccos, **options)
+                       one_minus_t=one_minus_t, arccos=arccos, version=version, **options)
     if out_path is None:
         if lobe.textures:
             raise ArgumentError(f"method {record.name!r} needs a table: give --out FILE so "
