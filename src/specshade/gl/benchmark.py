@@ -13,7 +13,7 @@ from __future__ import annotations
 import statistics
 import time
 
-from ..render.pipeline import DEFAULT_SIZE
+from ..render.frame import DEFAULT_SIZE
 from .context import current_gl_context
 from .renderer import prepare_frame
 

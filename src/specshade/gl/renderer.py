@@ -44,7 +44,7 @@ import numpy as np
 from ..glsl import export_lobe
 from ..render.camera import Camera
 from ..render.image import RenderResult
-from ..render.pipeline import DEFAULT_SIZE, material_exponents, resolve_frame, scene_geometry
+from ..render.frame import DEFAULT_SIZE, material_exponents, resolve_frame, scene_geometry
 from ..render.scene import Scene
 from ..render.shading import energy_normalization
 from .context import ProgramCache, current_gl_context, release_later

@@ -38,6 +38,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from .material import Material
 from .mesh import Mesh, closed_grid_corners, make_mesh
 
 KNOT_P = 2
@@ -101,7 +102,6 @@ def knot_mesh(segments: int = DEFAULT_SEGMENTS, sides: int = DEFAULT_SIDES,
         For counts that are not integers of at least 3, more than 2**22 vertices, or ``p``
         and ``q`` that are not coprime positive integers (the curve would not be a knot).
     """
-    from .scene import Material
 
     segments = _check_count(segments, "segments", 3)
     sides = _check_count(sides, "sides", 3)

@@ -48,6 +48,7 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
+from .material import Material, material_from_trimesh
 from .parallel import run_in_parallel
 
 NORMAL_SOURCES = ("auto", "file", "compute")
@@ -645,7 +646,6 @@ def load_mesh_file(
         indices starting at 1, or one that is not an integer); a file without triangles;
         and every bad-mesh case of :func:`make_mesh`.
     """
-    from .scene import Material
 
     if normals not in NORMAL_SOURCES:
         raise ValueError(f"normals = {normals!r} must be one of {', '.join(NORMAL_SOURCES)}")
@@ -678,7 +678,6 @@ def _node_mesh(loaded, node, path, carried_normals, normals, material, **options
     """The :class:`Mesh` of one scene node, or ``None`` for a node without triangles."""
     import trimesh
 
-    from .scene import material_from_trimesh
 
     transform, geometry_name = loaded.graph[node]
     geometry = loaded.geometry[geometry_name]

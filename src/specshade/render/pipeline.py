@@ -2,69 +2,35 @@
 
 from __future__ import annotations
 
-import math
-import numbers
 import time
-import weakref
-from dataclasses import dataclass
 
 import numpy as np
 
 from .camera import Camera
 from .image import RenderResult
-from .mesh import face_normals
 from .parallel import run_in_parallel, thread_count
 from .raster import clip_and_set_up, rasterize, vertex_stage
-from .scene import Light, Material, Scene, load_scene
+from .frame import (  # noqa: F401 - part of the renderer's interface
+    DEFAULT_SIZE,
+    MAX_IMAGE_SIDE,
+    FrameArguments,
+    SceneGeometry,
+    checked_choice,
+    material_exponents,
+    resolve_frame,
+    scene_geometry,
+    validate_size,
+)
 from .shading import (
     LIGHT_DIRECTIONAL,
     LIGHT_POINT,
-    LOBES,
-    SHADINGS,
     energy_normalization,
     interpolate_colors,
     kernels_for,
     stack_lobe_constants,
 )
 
-MAX_IMAGE_SIDE = 8192
-DEFAULT_SIZE = (640, 480)
-
-
 BACKENDS = ("software", "gl")
-
-
-@dataclass(frozen=True)
-class FrameArguments:
-    """A frame's arguments, checked and resolved (both renderers start from these)."""
-
-    scene: Scene
-    width: int
-    height: int
-    shading: str
-    lobe: str
-    camera: Camera
-    lights: tuple
-
-
-def resolve_frame(scene, size, shading, lobe, camera=None, lights=None) -> FrameArguments:
-    """Check a frame's arguments; load the scene, frame its camera, light it as it says."""
-    width, height = validate_size(size)
-    shading = _choice(shading, SHADINGS, "shading")
-    lobe = _choice(lobe, LOBES, "lobe")
-    if not isinstance(scene, Scene):
-        scene = load_scene(scene)
-    if camera is None:
-        camera = scene.framed_camera(width / height)
-    elif not isinstance(camera, Camera):
-        raise ValueError(f"camera must be a Camera, got {type(camera).__name__}")
-    if lights is None:
-        lights = scene.scene_lights(camera)
-    lights = tuple(lights)
-    for light in lights:
-        if not isinstance(light, Light):
-            raise ValueError(f"lights must be Light objects, got {type(light).__name__}")
-    return FrameArguments(scene, width, height, shading, lobe, camera, lights)
 
 
 def band_height(height: int, threads: int) -> int:
@@ -73,82 +39,6 @@ def band_height(height: int, threads: int) -> int:
     several bands (each band sets up every triangle it meets). The image does not depend on it.
     """
     return min(32, max(8, height // (4 * threads)))
-
-
-def validate_size(size, minimum: int = 1) -> tuple[int, int]:
-    """``(width, height)`` as two integers in [``minimum``, 8192], or ``ValueError``."""
-    try:
-        width, height = size
-    except (TypeError, ValueError):
-        raise ValueError(f"size must be a pair (width, height), got {size!r}") from None
-    values = []
-    for name, value in (("width", width), ("height", height)):
-        if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral):
-            if isinstance(value, float) and value.is_integer():
-                value = int(value)
-            else:
-                raise ValueError(f"image {name} must be an integer, got {value!r}")
-        value = int(value)
-        if not minimum <= value <= MAX_IMAGE_SIDE:
-            raise ValueError(
-                f"image {name} = {value} is outside [{minimum}, {MAX_IMAGE_SIDE}] pixels"
-            )
-        values.append(value)
-    return values[0], values[1]
-
-
-def _choice(value, choices, what: str) -> str:
-    if not isinstance(value, str) or value.lower() not in choices:
-        raise ValueError(f"{what} = {value!r} must be one of {', '.join(choices)}")
-    return value.lower()
-
-
-@dataclass(frozen=True)
-class SceneGeometry:
-    """Every mesh of a scene in one set of arrays (world coordinates)."""
-
-    positions: np.ndarray
-    triangles: np.ndarray
-    normals: np.ndarray
-    plane_normals: np.ndarray
-    material_of_face: np.ndarray
-    material_of_vertex: np.ndarray
-    materials: tuple
-
-
-_GEOMETRY_CACHE: dict = {}
-
-
-def scene_geometry(scene: Scene) -> SceneGeometry:
-    """Concatenate the scene's meshes (cached per scene object, which is immutable)."""
-    cached = _GEOMETRY_CACHE.get(id(scene))
-    if cached is not None and cached[0]() is scene:
-        return cached[1]
-    positions, triangles, normals, face_material, vertex_material = [], [], [], [], []
-    offset = 0
-    for index, mesh in enumerate(scene.meshes):
-        positions.append(mesh.positions)
-        normals.append(mesh.normals)
-        triangles.append(mesh.triangles + offset)
-        face_material.append(np.full(len(mesh.triangles), index, dtype=np.int64))
-        vertex_material.append(np.full(len(mesh.positions), index, dtype=np.int64))
-        offset += len(mesh.positions)
-    all_positions = np.ascontiguousarray(np.concatenate(positions))  # world coordinates
-    all_triangles = np.ascontiguousarray(np.concatenate(triangles))
-    geometry = SceneGeometry(
-        positions=all_positions,
-        triangles=all_triangles,
-        normals=np.ascontiguousarray(np.concatenate(normals)),
-        plane_normals=np.ascontiguousarray(face_normals(all_positions, all_triangles)),
-        material_of_face=np.concatenate(face_material),
-        material_of_vertex=np.concatenate(vertex_material),
-        materials=tuple(
-            mesh.material if mesh.material is not None else Material() for mesh in scene.meshes
-        ),
-    )
-    _GEOMETRY_CACHE[id(scene)] = (weakref.ref(scene), geometry)
-    weakref.finalize(scene, _GEOMETRY_CACHE.pop, id(scene), None)
-    return geometry
 
 
 def _light_arrays(lights) -> tuple:
@@ -161,36 +51,6 @@ def _light_arrays(lights) -> tuple:
         [np.multiply(light.color, light.intensity) for light in lights], dtype=np.float64
     ).reshape(-1, 3)
     return kinds, vectors, strengths
-
-
-def material_exponents(materials, n, method: str | None = None) -> list[float]:
-    """Each material's exponent: its own, else ``n``.
-
-    With ``method``, a material's own exponent (an MTL ``Ns``, a glTF roughness) outside the
-    method's range raises a ``ValueError`` naming the material, its exponent and the range.
-    """
-    from .._validation import validate_exponent
-
-    default = None if n is None else validate_exponent(n)
-    low, high = -math.inf, math.inf
-    if method is not None:
-        from ..lobes import get_method
-
-        record = get_method(method)
-        low, high = record.n_range
-    exponents = []
-    for material in materials:
-        exponent = material.exponent if material.exponent is not None else default
-        if exponent is None:
-            raise ValueError(f"material {material.name!r} has no exponent of its own: give n")
-        if material.exponent is not None and not low <= exponent <= high:
-            raise ValueError(
-                f"material {material.name!r} has its own exponent n = {exponent:g} (from an "
-                f"MTL Ns, a glTF roughness or the scene), outside the range "
-                f"[{low:g}, {high:g}] of method {record.name!r}"
-            )
-        exponents.append(float(exponent))
-    return exponents
 
 
 def render(
@@ -262,7 +122,7 @@ def render(
     arguments, whatever the number of threads (``NUMBA_NUM_THREADS``, all cores by default).
     ``info["seconds"]`` holds the time of each stage.
     """
-    backend = _choice(backend, BACKENDS, "backend")
+    backend = checked_choice(backend, BACKENDS, "backend")
     if backend == "gl":
         from ..gl import render as render_with_gl
 

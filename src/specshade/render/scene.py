@@ -47,65 +47,20 @@ from pathlib import Path
 import numpy as np
 
 from .camera import Camera, as_vector, frame_points, unit
+from .material import (  # noqa: F401 - N_MIN, N_MAX: part of this module's interface
+    N_MAX,
+    N_MIN,
+    Material,
+    color_vector,
+    material_from_trimesh,
+    non_negative,
+)
 from .mesh import MESH_EXTENSIONS, Mesh, closed_grid_corners, load_mesh_file, make_mesh
 
 MESHES_ENVIRONMENT_VARIABLE = "SPECSHADE_MESHES"
 SPHERES_EXPONENTS = (1, 4, 16, 64, 256)
 # Short names of the shared meshes whose file names are longer.
 MESH_ALIASES = {"bunny": "stanford-bunny"}
-N_MIN = 1.0
-N_MAX = 1024.0
-
-
-def _color(value, what: str) -> tuple:
-    vector = as_vector(value, what)
-    if np.any(vector < 0.0):
-        raise ValueError(f"{what} must not be negative, got {value!r}")
-    return tuple(float(v) for v in vector)
-
-
-def _non_negative(value, what: str) -> float:
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{what} = {value!r} must be a number") from None
-    if not (math.isfinite(number) and number >= 0.0):
-        raise ValueError(f"{what} = {value!r} must be finite and not negative")
-    return number
-
-
-@dataclass(frozen=True)
-class Material:
-    """A Blinn/Phong material.
-
-    Parameters
-    ----------
-    diffuse
-        Linear RGB diffuse reflectance (Lambertian part), each in [0, 1] for a physical one.
-    specular
-        Linear RGB colour of the highlight.
-    k_s
-        Weight of the specular term; the highlight's peak colour is ``k_s * specular``.
-    exponent
-        The lobe's exponent n in [1, 1024], or ``None`` to take the renderer's ``n``.
-    name
-        For listings.
-    """
-
-    diffuse: tuple = (0.55, 0.35, 0.25)
-    specular: tuple = (1.0, 1.0, 1.0)
-    k_s: float = 0.5
-    exponent: float | None = None
-    name: str = "default"
-
-    def __post_init__(self):
-        object.__setattr__(self, "diffuse", _color(self.diffuse, "diffuse color"))
-        object.__setattr__(self, "specular", _color(self.specular, "specular color"))
-        object.__setattr__(self, "k_s", _non_negative(self.k_s, "k_s"))
-        if self.exponent is not None:
-            from .._validation import validate_exponent
-
-            object.__setattr__(self, "exponent", validate_exponent(self.exponent))
 
 
 @dataclass(frozen=True)
@@ -132,8 +87,8 @@ class Light:
         else:
             vector = as_vector(self.vector, "light position")
         object.__setattr__(self, "vector", tuple(float(v) for v in vector))
-        object.__setattr__(self, "color", _color(self.color, "light color"))
-        object.__setattr__(self, "intensity", _non_negative(self.intensity, "light intensity"))
+        object.__setattr__(self, "color", color_vector(self.color, "light color"))
+        object.__setattr__(self, "intensity", non_negative(self.intensity, "light intensity"))
 
     @classmethod
     def directional(cls, direction, color=(1.0, 1.0, 1.0), intensity: float = 1.0) -> "Light":
@@ -211,8 +166,8 @@ class Scene:
         object.__setattr__(self, "labels", tuple(self.labels))
         unit(self.view_direction, "view direction")
         unit(self.up, "up direction")
-        object.__setattr__(self, "ambient", _color(self.ambient, "ambient color"))
-        object.__setattr__(self, "background", _color(self.background, "background color"))
+        object.__setattr__(self, "ambient", color_vector(self.ambient, "ambient color"))
+        object.__setattr__(self, "background", color_vector(self.background, "background color"))
 
     @cached_property
     def bounds(self) -> np.ndarray:
@@ -287,63 +242,6 @@ def default_lights(bounds, camera: Camera) -> tuple:
 
 # --------------------------------------------------------------------------------------------
 # Materials from files
-
-
-def _clamp_exponent(value: float) -> float:
-    return float(min(max(value, N_MIN), N_MAX))
-
-
-def material_from_trimesh(geometry) -> Material:
-    """The :class:`Material` of a trimesh geometry: its MTL values where the file had them."""
-    defaults = Material()
-    visual = getattr(geometry, "visual", None)
-    source = getattr(visual, "material", None)
-    if source is None:
-        return defaults
-    kwargs = getattr(source, "kwargs", None) or {}
-    name = str(getattr(source, "name", None) or defaults.name)
-    if "kd" in kwargs or "ks" in kwargs or "ns" in kwargs:  # an OBJ's MTL
-        diffuse = _rgb(kwargs.get("kd"), defaults.diffuse)
-        specular = _rgb(kwargs.get("ks"), None)
-        exponent = kwargs.get("ns")
-        return Material(
-            diffuse=diffuse,
-            specular=specular if specular is not None else defaults.specular,
-            k_s=1.0 if specular is not None else defaults.k_s,
-            exponent=_clamp_exponent(float(exponent)) if _is_number(exponent) else None,
-            name=name,
-        )
-    base = getattr(source, "baseColorFactor", None)
-    roughness = getattr(source, "roughnessFactor", None)
-    if base is not None or roughness is not None:  # a glTF PBR material
-        diffuse = defaults.diffuse
-        if base is not None:
-            base = np.asarray(base, dtype=np.float64).reshape(-1)[:3]
-            diffuse = tuple(base / 255.0 if base.max() > 1.0 else base)
-        exponent = None
-        if _is_number(roughness):
-            alpha = max(float(roughness), 1e-3) ** 2
-            exponent = _clamp_exponent(2.0 / alpha**2 - 2.0)
-        return Material(diffuse=diffuse, exponent=exponent, name=name)
-    return defaults
-
-
-def _is_number(value) -> bool:
-    try:
-        return math.isfinite(float(value))
-    except (TypeError, ValueError):
-        return False
-
-
-def _rgb(value, fallback):
-    if value is None:
-        return fallback
-    values = np.asarray(value, dtype=np.float64).reshape(-1)
-    if values.size == 1:
-        values = np.repeat(values, 3)
-    if values.size < 3 or not np.all(np.isfinite(values[:3])):
-        return fallback
-    return tuple(float(v) for v in np.clip(values[:3], 0.0, None))
 
 
 # --------------------------------------------------------------------------------------------

@@ -73,6 +73,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from .material import Material
 from .mesh import Mesh, make_mesh
 
 DEFAULT_SUBDIVISIONS = 12
@@ -325,7 +326,6 @@ def teapot_mesh(subdivisions: int = DEFAULT_SUBDIVISIONS, material=None) -> Mesh
     ValueError
         For ``subdivisions`` that is not an integer in [2, 128].
     """
-    from .scene import Material
 
     steps = _check_subdivisions(subdivisions)
     positions, triangles, normals = _teapot_arrays(steps)
