@@ -59,7 +59,8 @@ from specshade.codegen.evaluate import (
     ulp_envelope,
 )
 from specshade.codegen.emit import emit, language_for
-from specshade.codegen.trace import TRANSCENDENTAL, fuse_multiply_add
+from specshade.codegen.rewrite import fuse_multiply_add
+from specshade.codegen.trace import TRANSCENDENTAL
 from specshade.lobes import LobeMethod, Prepared
 
 EXPONENTS = (1, 2, 7.5, 64, 256, 1000)

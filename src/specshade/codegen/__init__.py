@@ -1,9 +1,10 @@
 """One lobe formula, source code in every shader language.
 
 The formula that :func:`specshade.specular` runs is traced once into an expression graph
-(:mod:`specshade.codegen.trace`), its guards are proven on that graph
-(:mod:`specshade.codegen.ranges`), and the graph is printed in C, GLSL, HLSL, the Metal
-Shading Language or WGSL (:mod:`specshade.codegen.emit`). :mod:`specshade.codegen.evaluate`
+(:mod:`specshade.codegen.trace`; :mod:`specshade.codegen.rewrite` makes new graphs from
+old), its guards are proven on that graph (:mod:`specshade.codegen.ranges`), and the graph
+is printed (:mod:`specshade.codegen.emit`) in C, GLSL, HLSL, the Metal Shading Language or
+WGSL (:mod:`specshade.codegen.languages`). :mod:`specshade.codegen.evaluate`
 runs the graph again in numpy: the reference that the emitted code is held to.
 
 Examples
@@ -15,7 +16,8 @@ Examples
 from __future__ import annotations
 
 from .emit import DEFAULT_VERSIONS, LANGUAGES, VERSIONS, emit, language_for
-from .trace import Graph, TraceError, fuse_multiply_add, trace, trace_method, trace_runtime
+from .rewrite import fuse_multiply_add, rewrite
+from .trace import Graph, TraceError, trace, trace_method, trace_runtime
 
 __all__ = [
     "DEFAULT_VERSIONS",
@@ -23,6 +25,8 @@ __all__ = [
     "VERSIONS",
     "Graph",
     "TraceError",
+    "fuse_multiply_add",
+    "rewrite",
     "shader_source",
     "trace",
     "trace_method",

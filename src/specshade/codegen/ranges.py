@@ -151,6 +151,27 @@ def _node_bounds(node: Node, operands: list, is_input: bool) -> Bounds:
         function = math.floor if op == "floor" else round
         ends = [float(function(v)) if math.isfinite(v) else v for v in (a.low, a.high)]
         return Bounds(ends[0], ends[1], a.nan)
+    if op in _FUNCTIONS:
+        return _function_bounds(op, operands)
+    if op == "select":
+        _, _, if_true, if_false = operands
+        return Bounds(min(if_true.low, if_false.low), max(if_true.high, if_false.high),
+                      if_true.nan or if_false.nan)
+    if op == "gather":
+        table, _ = operands
+        return table
+    if op == "clip":
+        y, low, high = operands
+        return Bounds(min(max(y.low, low.low), high.high), min(max(y.high, low.low), high.high),
+                      y.nan)
+    raise ValueError(f"no bounds for operation {op!r}")
+
+
+_FUNCTIONS = ("sqrt", "arccos", "cos", "sin", "arctan", "exp", "exp2", "log", "log2", "power")
+
+
+def _function_bounds(op: str, operands: list) -> Bounds:
+    """The bounds of a square root, a transcendental function or a power."""
     if op == "sqrt":
         (a,) = operands
         low = _round(math.sqrt(max(a.low, 0.0))) if math.isfinite(a.low) else (
@@ -194,17 +215,6 @@ def _node_bounds(node: Node, operands: list, is_input: bool) -> Bounds:
             low, high = _widened(min(ends), max(ends))
             return Bounds(max(low, 0.0), high, False)
         return Bounds(-math.inf, math.inf, True)
-    if op == "select":
-        _, _, if_true, if_false = operands
-        return Bounds(min(if_true.low, if_false.low), max(if_true.high, if_false.high),
-                      if_true.nan or if_false.nan)
-    if op == "gather":
-        table, _ = operands
-        return table
-    if op == "clip":
-        y, low, high = operands
-        return Bounds(min(max(y.low, low.low), high.high), min(max(y.high, low.low), high.high),
-                      y.nan)
     raise ValueError(f"no bounds for operation {op!r}")
 
 

@@ -82,7 +82,8 @@ import numpy as np
 from ..codegen.emit import language_for, texture_width, writer
 from ..codegen.emit import float32_literal, header_lines
 from ..codegen.evaluate import evaluate
-from ..codegen.trace import Graph, Node, rewrite, trace, trace_method, trace_runtime
+from ..codegen.rewrite import rewrite
+from ..codegen.trace import Graph, Node, trace, trace_method, trace_runtime
 from ..lobes import Prepared, canonical_name, get_method
 from ..lobes._forms import arccos_cephes
 from ..lobes.pow2_schlick import RUNTIME_SQUARINGS
