@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from typing import NamedTuple
 
 import numpy as np
 
@@ -132,128 +133,121 @@ def render(
         )
     started = time.perf_counter()
     frame = resolve_frame(scene, size, shading, lobe, camera, lights)
-    scene, shading, lobe, camera, lights = (
-        frame.scene, frame.shading, frame.lobe, frame.camera, frame.lights
-    )
-    width, height = frame.width, frame.height
+    geometry = scene_geometry(frame.scene)
+    lobe_set_up = set_up_lobe(frame, geometry, method, n, normalize, options)
+    prepared_at = time.perf_counter()
+    screen = set_up_triangles(frame, geometry, cull_back_faces)
+    set_up_at = time.perf_counter()
+    triangle_id = rasterize_frame(frame, screen)
+    rasterized_at = time.perf_counter()
+    raster = RasterOutputs(triangle_id, screen.x, screen.y, screen.inverse_w,
+                           screen.corner_weights, screen.source_face, screen.state,
+                           geometry.triangles)
+    linear = shade(frame, geometry, lobe_set_up, raster)
+    times = (started, prepared_at, set_up_at, rasterized_at, time.perf_counter())
+    info = frame_info(frame, geometry, lobe_set_up, screen, triangle_id, times, options,
+                      normalize)
+    return RenderResult(linear, frame.camera, frame.scene.labels, info)
 
+
+# ---------------------------------------------------------------------------------------------
+# The stages.
+
+
+class ShadingModel(NamedTuple):
+    """The Blinn-Phong model's per-frame values, in the order the shading kernels take them."""
+
+    diffuse: np.ndarray  # (materials, 3), linear RGB
+    specular: np.ndarray  # (materials, 3), k_s times the specular colour
+    normalization: np.ndarray  # (materials,), the energy normalization of each exponent
+    ambient: np.ndarray  # (3,)
+    light_kind: np.ndarray  # (lights,), LIGHT_DIRECTIONAL or LIGHT_POINT
+    light_vector: np.ndarray  # (lights, 3), world coordinates
+    light_strength: np.ndarray  # (lights, 3), colour times intensity
+    phong_lobe: bool  # t = R.V rather than N.H
+    normalize: bool
+
+
+class LobeSetUp(NamedTuple):
+    """The lobe made ready for a frame: the kernels, their constants and the model."""
+
+    method: str
+    exponents: list
+    shade_pixels: object
+    shade_points: object
+    constants: tuple
+    model: ShadingModel
+
+
+class RasterOutputs(NamedTuple):
+    """What the rasterizer leaves for the fragment stage, in the kernels' order."""
+
+    triangle_id: np.ndarray  # (H, W), -1 where no triangle covers the pixel
+    x: np.ndarray  # screen coordinates of the set-up triangles' corners
+    y: np.ndarray
+    inverse_w: np.ndarray
+    corner_weights: np.ndarray
+    source_face: np.ndarray  # the scene triangle each set-up triangle comes from
+    state: np.ndarray
+    triangles: np.ndarray  # the scene's triangles (vertex indices)
+
+
+def set_up_lobe(frame, geometry, method, n, normalize, options) -> LobeSetUp:
+    """Prepare ``method`` for each material's exponent, and the shading model's arrays."""
     from ..lobes import canonical_name, prepare
 
     method = canonical_name(method)
-    geometry = scene_geometry(scene)
     exponents = material_exponents(geometry.materials, n, method)
     prepared = [prepare(method, exponent, **options) for exponent in exponents]
     lobe_function, constants, literals = stack_lobe_constants(prepared)
     shade_pixels, shade_points = kernels_for(lobe_function, len(constants), literals)
-    diffuse = np.array([m.diffuse for m in geometry.materials], dtype=np.float64)
-    specular = np.array(
-        [np.multiply(m.specular, m.k_s) for m in geometry.materials], dtype=np.float64
+    materials = geometry.materials
+    light_kind, light_vector, light_strength = _light_arrays(frame.lights)
+    model = ShadingModel(
+        diffuse=np.array([m.diffuse for m in materials], dtype=np.float64),
+        specular=np.array([np.multiply(m.specular, m.k_s) for m in materials], dtype=np.float64),
+        normalization=np.array([energy_normalization(e, frame.lobe) for e in exponents],
+                               dtype=np.float64),
+        ambient=np.asarray(frame.scene.ambient, dtype=np.float64),
+        light_kind=light_kind,
+        light_vector=light_vector,
+        light_strength=light_strength,
+        phong_lobe=frame.lobe == "phong",
+        normalize=bool(normalize),
     )
-    normalization = np.array([energy_normalization(e, lobe) for e in exponents], dtype=np.float64)
-    ambient = np.asarray(scene.ambient, dtype=np.float64)
-    background = np.asarray(scene.background, dtype=np.float64)
-    light_kind, light_vector, light_strength = _light_arrays(lights)
-    eye = np.asarray(camera.eye, dtype=np.float64)  # world coordinates
-    model = (
-        diffuse,
-        specular,
-        normalization,
-        ambient,
-        light_kind,
-        light_vector,
-        light_strength,
-        lobe == "phong",
-        bool(normalize),
-    )
-    prepared_at = time.perf_counter()
+    return LobeSetUp(method, exponents, shade_pixels, shade_points, constants, model)
 
-    # Vertex stage and set-up.
-    s_x, s_y = camera.focal_lengths(width / height)
+
+def set_up_triangles(frame, geometry, cull_back_faces: bool):
+    """Vertex stage (world to clip coordinates), near-plane clipping and triangle set-up."""
+    camera = frame.camera
+    s_x, s_y = camera.focal_lengths(frame.width / frame.height)
     clip = vertex_stage(geometry.positions, camera.view_matrix(), (s_x, s_y))
-    screen = clip_and_set_up(
-        clip, geometry.triangles, width, height, camera.near_distance, bool(cull_back_faces)
-    )
-    set_up_at = time.perf_counter()
+    return clip_and_set_up(clip, geometry.triangles, frame.width, frame.height,
+                           camera.near_distance, bool(cull_back_faces))
 
-    # Rasterize.
-    _, triangle_id, _ = rasterize(screen, width, height, band_height(height, thread_count()))
-    rasterized_at = time.perf_counter()
 
-    # Fragment stage.
-    linear = np.empty((height, width, 3), dtype=np.float32)
-    raster_outputs = (
-        triangle_id,
-        screen.x,
-        screen.y,
-        screen.inverse_w,
-        screen.corner_weights,
-        screen.source_face,
-        screen.state,
-        geometry.triangles,
-    )
-    if shading == "phong":
-        run_in_parallel(
-            shade_pixels,
-            height,
-            *raster_outputs,
-            geometry.positions,
-            geometry.normals,
-            geometry.plane_normals,
-            geometry.material_of_face,
-            eye,
-            background,
-            *model,
-            linear,
-            *constants,
-            interleave=True,
-        )
-    else:
-        # The model at the vertices (Gouraud) or the centroids (flat), once for each side.
-        if shading == "gouraud":
-            points = np.concatenate([geometry.positions, geometry.positions])
-            normals = np.concatenate([geometry.normals, -geometry.normals])
-            materials = np.concatenate([geometry.material_of_vertex] * 2)
-        else:
-            centroids = geometry.positions[geometry.triangles].mean(axis=1)
-            points = np.concatenate([centroids, centroids])
-            normals = np.concatenate([geometry.plane_normals, -geometry.plane_normals])
-            materials = np.concatenate([geometry.material_of_face] * 2)
-        colors = np.empty((len(points), 3), dtype=np.float64)
-        run_in_parallel(
-            shade_points,
-            len(points),
-            np.ascontiguousarray(points),
-            np.ascontiguousarray(normals),
-            materials,
-            eye,
-            *model,
-            colors,
-            *constants,
-        )
-        unused = np.zeros((2, 3))
-        per_vertex = shading == "gouraud"
-        run_in_parallel(
-            interpolate_colors,
-            height,
-            *raster_outputs,
-            colors if per_vertex else unused,
-            unused if per_vertex else colors,
-            per_vertex,
-            background,
-            linear,
-            interleave=True,
-        )
-    finished = time.perf_counter()
+def rasterize_frame(frame, screen) -> np.ndarray:
+    """The triangle that covers each pixel, nearest first (-1 for none)."""
+    _, triangle_id, _ = rasterize(screen, frame.width, frame.height,
+                                  band_height(frame.height, thread_count()))
+    return triangle_id
 
-    info = {
-        "scene": scene.name,
-        "method": method,
+
+def frame_info(frame, geometry, lobe: LobeSetUp, screen, triangle_id, times, options,
+               normalize) -> dict:
+    """What :func:`render` reports in ``RenderResult.info``; ``times`` are the clock at the
+    start and after each stage."""
+    started, prepared_at, set_up_at, rasterized_at, finished = times
+    return {
+        "scene": frame.scene.name,
+        "method": lobe.method,
         "options": dict(options),
-        "exponents": exponents,
-        "shading": shading,
-        "lobe": lobe,
+        "exponents": lobe.exponents,
+        "shading": frame.shading,
+        "lobe": frame.lobe,
         "normalize": bool(normalize),
-        "size": (width, height),
+        "size": (frame.width, frame.height),
         "triangles": int(len(geometry.triangles)),
         "screen_triangles": int(len(screen)),
         "covered_pixels": int(np.count_nonzero(triangle_id >= 0)),
@@ -265,4 +259,39 @@ def render(
             "total": finished - started,
         },
     }
-    return RenderResult(linear, camera, scene.labels, info)
+
+
+def shade(frame, geometry, lobe: LobeSetUp, raster: RasterOutputs) -> np.ndarray:
+    """The fragment stage: the frame's linear RGB, ``(H, W, 3)`` float32."""
+    linear = np.empty((frame.height, frame.width, 3), dtype=np.float32)
+    eye = np.asarray(frame.camera.eye, dtype=np.float64)  # world coordinates
+    background = np.asarray(frame.scene.background, dtype=np.float64)
+    if frame.shading == "phong":  # the model at every pixel, with interpolated normals
+        run_in_parallel(
+            lobe.shade_pixels, frame.height, *raster, geometry.positions, geometry.normals,
+            geometry.plane_normals, geometry.material_of_face, eye, background, *lobe.model,
+            linear, *lobe.constants, interleave=True,
+        )
+        return linear
+    # The model at the vertices (Gouraud) or the centroids (flat), once for each side.
+    per_vertex = frame.shading == "gouraud"
+    if per_vertex:
+        points = np.concatenate([geometry.positions, geometry.positions])
+        normals = np.concatenate([geometry.normals, -geometry.normals])
+        materials = np.concatenate([geometry.material_of_vertex] * 2)
+    else:
+        centroids = geometry.positions[geometry.triangles].mean(axis=1)
+        points = np.concatenate([centroids, centroids])
+        normals = np.concatenate([geometry.plane_normals, -geometry.plane_normals])
+        materials = np.concatenate([geometry.material_of_face] * 2)
+    colors = np.empty((len(points), 3), dtype=np.float64)
+    run_in_parallel(
+        lobe.shade_points, len(points), np.ascontiguousarray(points),
+        np.ascontiguousarray(normals), materials, eye, *lobe.model, colors, *lobe.constants,
+    )
+    unused = np.zeros((2, 3))
+    run_in_parallel(
+        interpolate_colors, frame.height, *raster, colors if per_vertex else unused,
+        unused if per_vertex else colors, per_vertex, background, linear, interleave=True,
+    )
+    return linear
