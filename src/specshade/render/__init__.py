@@ -30,7 +30,8 @@ from .camera import Camera, frame_bounds, frame_points
 from .compare import compare, image_metrics
 from .image import RenderResult, encode_srgb, to_srgb8
 from .knot import knot_mesh
-from .mesh import Mesh, load_mesh_file, make_mesh, smooth_normals
+from .mesh import Mesh, make_mesh, smooth_normals
+from .mesh_files import load_mesh_file
 from .pipeline import MAX_IMAGE_SIDE, render, validate_size
 from .scene import (
     Label,

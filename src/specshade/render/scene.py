@@ -55,7 +55,8 @@ from .material import (  # noqa: F401 - N_MIN, N_MAX: part of this module's inte
     material_from_trimesh,
     non_negative,
 )
-from .mesh import MESH_EXTENSIONS, Mesh, closed_grid_corners, load_mesh_file, make_mesh
+from .mesh import MESH_EXTENSIONS, Mesh, closed_grid_corners, make_mesh
+from .mesh_files import load_mesh_file
 
 MESHES_ENVIRONMENT_VARIABLE = "SPECSHADE_MESHES"
 SPHERES_EXPONENTS = (1, 4, 16, 64, 256)
@@ -395,7 +396,7 @@ def load_scene(
     camera
         A :class:`~specshade.render.camera.Camera` instead of automatic framing.
     normals, crease_angle, weighting
-        How mesh files get their normals (see :func:`~specshade.render.mesh.load_mesh_file`);
+        How mesh files get their normals (see :func:`~specshade.render.mesh_files.load_mesh_file`);
         the built-in scenes have exact normals and ignore them.
     subdivisions
         For ``sphere`` and ``spheres``: the icosahedron's subdivision level (5 and 4); for
@@ -409,7 +410,7 @@ def load_scene(
     ValueError
         For an unknown name (the message lists the valid ones), a shared mesh asked for by
         name when the mesh folder is absent (the message names the folder), and every
-        bad-file case of :func:`~specshade.render.mesh.load_mesh_file`.
+        bad-file case of :func:`~specshade.render.mesh_files.load_mesh_file`.
     """
     if isinstance(name_or_path, Scene):
         scene = name_or_path
