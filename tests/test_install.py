@@ -64,6 +64,7 @@ def test_the_wheel_holds_every_file_of_the_package(installed):
         names = set(archive.namelist())
     assert "specshade/fitting/data/tables.json" in names
     assert "specshade/__main__.py" in names
+    assert "specshade/py.typed" in names  # the package ships its type hints
     assert package_files() <= names, sorted(package_files() - names)
 
 

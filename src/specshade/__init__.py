@@ -7,14 +7,14 @@
 
 from __future__ import annotations
 
+from ._version import __version__
 from .analysis import inflection_point, operation_counts
 from .codegen import shader_source
 from .fitting import FitResult, fit
 from .lobes import METHODS, LobeMethod, canonical_name, get_method, method_names, specular
 
-__version__ = "0.1.0"
-
 __all__ = [
+    "__version__",
     "FitResult",
     "LobeMethod",
     "METHODS",

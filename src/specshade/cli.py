@@ -34,7 +34,8 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.table import Table
 from rich.text import Text
 
-from . import __version__, _files
+from . import _files
+from ._version import __version__
 from ._json import dumps
 from ._validation import validate_epicenter, validate_exponent
 from .lobes import LobeMethod, get_method, method_names

@@ -126,7 +126,7 @@ def _percent(value: float) -> str:
 
 def build_intro(context: ReportContext) -> Section:
     """What specshade is, what the paper claims, and what is reconstructed."""
-    from .. import __version__  # here, not at import: the package may still be initialising
+    from .._version import __version__
 
     context.advance("introduction")
     body = f"""
