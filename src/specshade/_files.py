@@ -223,6 +223,7 @@ class _Pending:
             except OSError as error:
                 raise _named(error, self.path, self.target) from None
             return
+        assert self.temporary is not None  # made by the write above
         try:
             os.replace(self.temporary, self.target)
         except OSError as error:

@@ -177,6 +177,6 @@ def _object_array(t, array: np.ndarray) -> np.ndarray:
     return np.array(values, dtype=np.float64).reshape(array.shape)
 
 
-def clamp_cosine(t: np.ndarray) -> np.ndarray:
+def clamp_cosine(t):
     """Clamp ``t`` to [0, 1]; NaN becomes 0 (no light), +inf becomes 1, -inf becomes 0."""
     return np.fmin(np.fmax(t, 0.0), 1.0)

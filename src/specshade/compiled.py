@@ -28,13 +28,13 @@ from .lobes._base import Prepared
 _KERNELS: dict = {}
 _SCALARS: dict = {}
 _LOCK = threading.RLock()
-_STATE = {"checked": False, "available": False, "error": ""}
+_STATE: dict = {"checked": False, "available": False, "error": ""}
 
 # numba's threading layers that take concurrent launches of parallel kernels from several
 # threads (numba's documentation, "The Threading Layers"); "workqueue" does not.
 THREADSAFE_LAYERS = ("tbb", "omp")
 _LAUNCH_LOCK = threading.Lock()
-_LAYER = {"name": None, "threadsafe": False}
+_LAYER: dict = {"name": None, "threadsafe": False}
 
 
 def run_parallel(kernel, *arguments):

@@ -106,7 +106,7 @@ def time_alternating(
     """
     for function in functions:
         function()
-    rounds = [[] for _ in functions]
+    rounds: list[list[float]] = [[] for _ in functions]
     order = list(range(len(functions)))
     started = time.perf_counter()
     round_index = 0
@@ -274,7 +274,7 @@ def kernel_benchmark(
                 {
                     "method": method,
                     "n": n,
-                    "params": _plain(prepared.params),
+                    "params": _plain(dict(prepared.params)),
                     "numpy": _timing_dict(numpy_timing),
                     "compiled": _timing_dict(compiled_timing),
                     "compiled_vs_numpy_power": power.median / compiled_timing.median,

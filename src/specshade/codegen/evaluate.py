@@ -210,6 +210,7 @@ def ulp_envelope(graph: Graph, t, ulps: dict, *, n=None) -> tuple[np.ndarray, np
         moved = evaluate(graph, t, n=n, errors=errors)
         low = moved if low is None else np.fmin(low, moved)
         high = moved if high is None else np.fmax(high, moved)
+    assert low is not None and high is not None  # at least one combination: no steps at all
     return low, high
 
 

@@ -129,9 +129,9 @@ def _node_bounds(node: Node, operands: list, is_input: bool) -> Bounds:
         return Bounds(-a.high, -a.low, a.nan)
     if op == "square":
         (a,) = operands
-        ends = [_round(a.low * a.low), _round(a.high * a.high)]
-        low = 0.0 if a.low <= 0.0 <= a.high else min(ends)
-        return Bounds(low, max(ends), a.nan)
+        squares = [_round(a.low * a.low), _round(a.high * a.high)]
+        low = 0.0 if a.low <= 0.0 <= a.high else min(squares)
+        return Bounds(low, max(squares), a.nan)
     if op == "reciprocal":
         (a,) = operands
         return _node_bounds(Node("divide"), [Bounds(1.0, 1.0), a], False)
@@ -148,9 +148,9 @@ def _node_bounds(node: Node, operands: list, is_input: bool) -> Bounds:
         return Bounds(low, high, a.nan or b.nan)
     if op in ("floor", "rint"):
         (a,) = operands
-        function = math.floor if op == "floor" else round
-        ends = [float(function(v)) if math.isfinite(v) else v for v in (a.low, a.high)]
-        return Bounds(ends[0], ends[1], a.nan)
+        rounding = math.floor if op == "floor" else round
+        rounded = [float(rounding(v)) if math.isfinite(v) else v for v in (a.low, a.high)]
+        return Bounds(rounded[0], rounded[1], a.nan)
     if op in _FUNCTIONS:
         return _function_bounds(op, operands)
     if op == "select":

@@ -360,7 +360,7 @@ class Traced:
     __lt__ = __le__ = __gt__ = __ge__ = _refuse_comparison
     # Identity comparison would silently compare nodes; refuse equality as well.
     __eq__ = __ne__ = _refuse_comparison
-    __hash__ = None
+    __hash__ = None  # type: ignore[assignment]  # unhashable, as a value that refuses ==
 
     def __bool__(self):
         raise TraceError(

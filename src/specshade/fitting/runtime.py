@@ -265,6 +265,7 @@ def chebyshev_coefficient_fit(degree: int = 6, cutoff: float = 1e-3) -> Coeffici
         best = CoefficientFit(degree, cutoff, fit_degree, domain, series, deviation)
         if deviation <= CHEBYSHEV_TARGET:
             break
+    assert best is not None  # the loop ran at least once
     return best
 
 

@@ -350,7 +350,7 @@ def export_lobe(
     vector_name = None
     if one_minus_t == "cross":
         vector_name = f"{name}_nh"
-        q = language.qualifier
+        q = f"{precision} " if precision else ""
         parameters = f"{q}vec3 N, {q}vec3 H" + (f", {q}float n" if uniform else "")
         crossed = cross_form(graph)
         if crossed is None:

@@ -68,7 +68,7 @@ __all__ = [
 ]
 
 HALF = np.float16
-FP16_TABLE_CASES = (
+FP16_TABLE_CASES: tuple = (
     ("exact", 8.0, {}),
     ("exact", 64.0, {}),
     ("exact", 256.0, {}),

@@ -132,7 +132,8 @@ def compare(
     out_dir = Path(os.fspath(out_dir))
     if out_dir.exists() and not out_dir.is_dir():
         raise ValueError(f"out_dir {out_dir} exists and is not a folder")
-    settings = dict(n=n, size=(width, height), shading=shading, lobe=lobe, normalize=normalize)
+    settings: dict = dict(n=n, size=(width, height), shading=shading, lobe=lobe,
+                          normalize=normalize)
     reference = render(scene, REFERENCE_METHOD, **settings)
     camera = reference.camera
     results = {}
@@ -156,7 +157,7 @@ def compare(
         "methods": metrics,
     }
     sheet = contact_sheet(reference, results, metrics, report)
-    files = [
+    files: list = [
         (out_dir / SHEET_NAME, lambda file: sheet.savefig(file, format="png")),
         (out_dir / METRICS_NAME, (dumps(report, indent=2) + "\n").encode()),
     ]

@@ -12,6 +12,7 @@ import numpy as np
 from numba import njit
 
 from .._files import write_bytes
+from .camera import Camera
 from .parallel import run_in_parallel
 
 
@@ -106,7 +107,7 @@ class RenderResult:
     """
 
     linear: np.ndarray
-    camera: object
+    camera: Camera
     labels: tuple = ()
     info: dict = field(default_factory=dict)
 

@@ -89,7 +89,8 @@ def material_from_trimesh(geometry) -> Material:
             diffuse=diffuse,
             specular=specular if specular is not None else defaults.specular,
             k_s=1.0 if specular is not None else defaults.k_s,
-            exponent=_clamp_exponent(float(exponent)) if _is_number(exponent) else None,
+            exponent=_clamp_exponent(float(exponent)) if exponent is not None and _is_number(
+                exponent) else None,
             name=name,
         )
     base = getattr(source, "baseColorFactor", None)
@@ -100,7 +101,7 @@ def material_from_trimesh(geometry) -> Material:
             base = np.asarray(base, dtype=np.float64).reshape(-1)[:3]
             diffuse = tuple(base / 255.0 if base.max() > 1.0 else base)
         exponent = None
-        if _is_number(roughness):
+        if roughness is not None and _is_number(roughness):
             alpha = max(float(roughness), 1e-3) ** 2
             exponent = _clamp_exponent(2.0 / alpha**2 - 2.0)
         return Material(diffuse=diffuse, exponent=exponent, name=name)

@@ -234,7 +234,7 @@ def fan_triangulate(polygons) -> np.ndarray:
     >>> fan_triangulate([[0, 1, 2, 3], [3, 2, 4]]).tolist()
     [[0, 1, 2], [0, 2, 3], [3, 2, 4]]
     """
-    triangles = []
+    triangles: list[tuple[int, int, int]] = []
     for polygon in polygons:
         polygon = [int(i) for i in polygon]
         if len(polygon) < 3:

@@ -202,7 +202,7 @@ def _parse_mesh_file(data: bytes, file_type: str, path: Path):
 
     label = FORMAT_NAMES[file_type]
     if file_type == "obj":
-        source = io.StringIO(_checked_obj_text(data, path))
+        source: io.StringIO | io.BytesIO = io.StringIO(_checked_obj_text(data, path))
     else:
         if file_type == "stl":
             _check_stl(data, path)
@@ -369,7 +369,7 @@ def _plain_obj_text(text: str) -> str | None:
               for kind in ("v", "vt", "vn")}
     faces = " ".join(re.findall(r"^f (.*)$", text, re.M))
     if "/" not in faces:  # vertex indices alone, the usual case: parsed in one call
-        indices = {"v": np.fromstring(faces, dtype=np.int64, sep=" ") if faces else []}
+        indices: dict = {"v": np.fromstring(faces, dtype=np.int64, sep=" ") if faces else []}
     else:
         indices = {kind: np.array(pattern.findall(faces), dtype=np.int64)
                    for kind, pattern in _FACE_INDICES.items()}
@@ -384,7 +384,7 @@ def _plain_obj_text(text: str) -> str | None:
 def _obj_statements(lines: list[str], invalid) -> str:
     """Check an OBJ file line by line; return one plain statement a line, comments dropped."""
     counts = {"v": 0, "vt": 0, "vn": 0}
-    highest = {}  # kind -> (largest positive index, its line)
+    highest: dict = {}  # kind -> (largest positive index, its line)
     libraries, statements = [], []
     number = 0
     while number < len(lines):

@@ -57,7 +57,7 @@ STATE_FRONT = 1
 STATE_BACK = 2
 
 
-def vertex_stage(positions: np.ndarray, view: np.ndarray, projection: np.ndarray) -> np.ndarray:
+def vertex_stage(positions: np.ndarray, view: np.ndarray, projection) -> np.ndarray:
     """World positions ``(V, 3)`` to clip coordinates ``(V, 3)``: ``x_c, y_c, w_c``.
 
     ``view`` is the 4x4 world-to-eye matrix; ``projection`` is ``(s_x, s_y)``, the focal

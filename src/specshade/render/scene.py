@@ -441,7 +441,7 @@ def _build_scene(name_or_path, normals, crease_angle, weighting, subdivisions) -
         meshes = load_mesh_file(
             path, normals=normals, crease_angle=crease_angle, weighting=weighting
         )
-        view = _SHARED_VIEWS.get(path.stem.lower(), {})
+        view: dict = _SHARED_VIEWS.get(path.stem.lower(), {})
         return Scene(tuple(meshes), name=path.stem, info={"path": str(path)}, **view)
     if not isinstance(name_or_path, str):
         raise ValueError(f"a scene is a name or a path, got {type(name_or_path).__name__}")
