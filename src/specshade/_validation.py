@@ -90,6 +90,35 @@ def validate_epicenter(epicenter) -> float:
     return value
 
 
+def validate_choice(value, choices, what: str, *, ignore_case: bool = False):
+    """``value`` if it is one of ``choices``, else a ``ValueError`` that lists them.
+
+    Every "must be one of" check of specshade goes through here, so that each gives its
+    error in the same form. With ``ignore_case``, a string matches a choice whatever its
+    case and the choice itself is returned.
+
+    Examples
+    --------
+    >>> validate_choice("Phong", ("phong", "gouraud", "flat"), "shading", ignore_case=True)
+    'phong'
+    >>> validate_choice("cubic", ("linear", "nearest"), "option interpolation")
+    Traceback (most recent call last):
+    ...
+    ValueError: option interpolation = 'cubic' must be one of 'linear', 'nearest'
+    """
+    for choice in choices:
+        same_type = type(value) is type(choice) or (
+            isinstance(value, str) and isinstance(choice, str))
+        if same_type and value == choice:
+            return choice
+        if ignore_case and isinstance(value, str) and isinstance(choice, str) and (
+            value.lower() == choice.lower()
+        ):
+            return choice
+    shown = ", ".join(repr(choice) for choice in choices)
+    raise ValueError(f"{what} = {short_repr(value)} must be one of {shown}")
+
+
 def short_repr(value, limit: int = 60) -> str:
     """``repr(value)``, shortened (an integer of 400 digits is described, not printed)."""
     if isinstance(value, int) and not isinstance(value, bool) and abs(value) >= 10**limit:

@@ -84,6 +84,7 @@ from ..codegen.emit import float32_literal, header_lines
 from ..codegen.evaluate import evaluate
 from ..codegen.rewrite import rewrite
 from ..codegen.trace import Graph, Node, trace, trace_method, trace_runtime
+from .._validation import validate_choice
 from ..lobes import Prepared, canonical_name, get_method
 from ..lobes._forms import arccos_cephes
 from ..lobes.pow2_schlick import RUNTIME_SQUARINGS
@@ -162,10 +163,7 @@ def glsl_float(value) -> str:
 
 
 def _check_choice(value, choices, what: str):
-    if value not in choices:
-        shown = ", ".join("None" if c is None else repr(c) for c in choices)
-        raise ValueError(f"{what} = {value!r} must be one of {shown}")
-    return value
+    return validate_choice(value, choices, what)
 
 
 # ---------------------------------------------------------------------------------------------

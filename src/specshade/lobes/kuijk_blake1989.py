@@ -36,7 +36,7 @@ import numpy as np
 
 from ._base import LobeMethod, Prepared, RuntimeForm
 from .._ops import where_less
-from .._validation import short_repr
+from .._validation import validate_choice
 
 CONSTANTS = ("corrected", "printed")
 
@@ -81,11 +81,7 @@ def kuijk_blake_arguments(n, constants: str = "corrected") -> tuple:
 
 
 def _checked_constants(constants) -> str:
-    if constants not in CONSTANTS:
-        raise ValueError(
-            f"option constants = {short_repr(constants)} must be one of {', '.join(CONSTANTS)}"
-        )
-    return constants
+    return validate_choice(constants, CONSTANTS, "option constants")
 
 
 def _prepare(n: float, constants: str = "corrected") -> Prepared:

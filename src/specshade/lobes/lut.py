@@ -27,7 +27,7 @@ import numpy as np
 from ._base import LobeMethod, Prepared, RuntimeForm
 from ._forms import check_integer_option
 from .._ops import gather
-from .._validation import short_repr
+from .._validation import validate_choice
 
 N_LOW = 1.0
 N_HIGH = 256.0
@@ -134,12 +134,7 @@ def lut_runtime_arguments(n, table: np.ndarray, samples: int) -> tuple:
 
 def _checked(samples, interpolation, high: int = MAX_SAMPLES) -> tuple:
     samples = check_integer_option("samples", samples, 2, high)
-    if interpolation not in INTERPOLATIONS:
-        raise ValueError(
-            f"option interpolation = {short_repr(interpolation)} must be one of "
-            f"{', '.join(INTERPOLATIONS)}"
-        )
-    return samples, interpolation
+    return samples, validate_choice(interpolation, INTERPOLATIONS, "option interpolation")
 
 
 def _runtime(samples: int = 1024, interpolation: str = "linear") -> RuntimeForm:

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validation import validate_exponent
+from .._validation import validate_choice, validate_exponent
 from .camera import Camera
 from .material import Material
 from .mesh import face_normals
@@ -82,9 +82,8 @@ def validate_size(size, minimum: int = 1) -> tuple[int, int]:
 
 
 def checked_choice(value, choices, what: str) -> str:
-    if not isinstance(value, str) or value.lower() not in choices:
-        raise ValueError(f"{what} = {value!r} must be one of {', '.join(choices)}")
-    return value.lower()
+    """One of ``choices``, whatever the case of ``value``."""
+    return validate_choice(value, choices, what, ignore_case=True)
 
 
 @dataclass(frozen=True)

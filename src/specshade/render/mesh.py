@@ -41,6 +41,7 @@ from functools import cached_property
 import numpy as np
 from numba import njit
 
+from .._validation import validate_choice
 from .parallel import run_in_parallel
 
 NORMAL_SOURCES = ("auto", "file", "compute")
@@ -141,8 +142,7 @@ def make_mesh(
     triangles = _as_triangles(triangles, len(positions), name)
     crease_angle = check_crease_angle(crease_angle)
     weld_tolerance = check_weld_tolerance(weld_tolerance)
-    if weighting not in WEIGHTINGS:
-        raise ValueError(f"weighting = {weighting!r} must be one of {', '.join(WEIGHTINGS)}")
+    validate_choice(weighting, WEIGHTINGS, "weighting")
     if normals is not None:
         try:
             normals = np.array(normals, dtype=np.float64)  # a copy: the caller's stays as it is

@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._validation import validate_choice
 from .material import Material, material_from_trimesh
 from .mesh import (
     DEFAULT_CREASE_ANGLE,
@@ -71,14 +72,12 @@ def load_mesh_file(
         and every bad-mesh case of :func:`make_mesh`.
     """
 
-    if normals not in NORMAL_SOURCES:
-        raise ValueError(f"normals = {normals!r} must be one of {', '.join(NORMAL_SOURCES)}")
+    validate_choice(normals, NORMAL_SOURCES, "normals")
     if material is not None and not isinstance(material, Material):
         raise ValueError(f"material must be a Material, got {type(material).__name__}")
     check_crease_angle(crease_angle)
     check_weld_tolerance(weld_tolerance)
-    if weighting not in WEIGHTINGS:
-        raise ValueError(f"weighting = {weighting!r} must be one of {', '.join(WEIGHTINGS)}")
+    validate_choice(weighting, WEIGHTINGS, "weighting")
     path = Path(os.fspath(path))
     data = _read_mesh_file(path)
     loaded, carried_normals = _parse_mesh_file(data, path.suffix.lower()[1:], path)

@@ -46,6 +46,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._validation import validate_choice
 from .camera import Camera, as_vector, frame_points, unit
 from .material import (  # noqa: F401 - N_MIN, N_MAX: part of this module's interface
     N_MAX,
@@ -81,8 +82,7 @@ class Light:
     KINDS = ("directional", "point")
 
     def __post_init__(self):
-        if self.kind not in self.KINDS:
-            raise ValueError(f"light kind {self.kind!r} must be one of {', '.join(self.KINDS)}")
+        validate_choice(self.kind, self.KINDS, "light kind")
         if self.kind == "directional":
             vector = unit(self.vector, "light direction")
         else:
