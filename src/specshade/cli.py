@@ -754,6 +754,29 @@ def compare_command(scene, methods_text, n_text, size_text, out_dir, shading, lo
     click.echo(f"wrote {out_dir / 'contact_sheet.png'} and {out_dir / 'metrics.json'}")
 
 
+def shader_arguments(language, version, method_name, n_text, uniform, option_pairs, out_path):
+    """The checked ``(record, n, options)`` of a shader command (``n`` is ``None`` with
+    ``--uniform``), every argument refused before any code is made."""
+    from .codegen.emit import language_for
+
+    try:
+        language_for(language, version)
+    except ValueError as error:
+        raise ArgumentError(str(error)) from None
+    record = _method(method_name)
+    options = parse_options(option_pairs)
+    if uniform and n_text is not None:
+        raise ArgumentError("give either --n or --uniform, not both")
+    if not uniform and n_text is None:
+        raise ArgumentError("give --n N (the exponent to bake in) or --uniform")
+    n = None if uniform else parse_exponent(n_text)
+    if n is not None:
+        check_method_arguments(record, n, options)
+    if out_path is not None:
+        check_writable_file(out_path)
+    return record, n, options
+
+
 @cli.command("glsl")
 @click.option("--method", "method_name", required=True, metavar="M", help="A method name.")
 @click.option("--n", "n_text", default=None, metavar="N",
@@ -775,24 +798,10 @@ def compare_command(scene, methods_text, n_text, size_text, out_dir, shading, lo
 def glsl_command(method_name, n_text, uniform, precision, one_minus_t, arccos, version,
                  out_path, option_pairs) -> None:
     """Print METHOD as a self-contained GLSL function float spec_lobe(float t)."""
-    from .codegen.emit import language_for
     from .glsl import export_lobe
 
-    try:
-        language_for("glsl", version)
-    except ValueError as error:
-        raise ArgumentError(str(error)) from None
-    record = _method(method_name)
-    options = parse_options(option_pairs)
-    if uniform and n_text is not None:
-        raise ArgumentError("give either --n or --uniform, not both")
-    if not uniform and n_text is None:
-        raise ArgumentError("give --n N (the exponent to bake in) or --uniform")
-    n = None if uniform else parse_exponent(n_text)
-    if n is not None:
-        check_method_arguments(record, n, options)
-    if out_path is not None:
-        check_writable_file(out_path)
+    record, n, options = shader_arguments("glsl", version, method_name, n_text, uniform,
+                                          option_pairs, out_path)
     lobe = export_lobe(record.name, n, uniform=uniform, precision=precision,
                        one_minus_t=one_minus_t, arccos=arccos, version=version, **options)
     if out_path is None:
@@ -831,23 +840,9 @@ def shader_command(language, method_name, n_text, uniform, version, fma, out_pat
                    option_pairs) -> None:
     """Print METHOD as a function spec_lobe in a shader language, traced from its formula."""
     from .codegen import shader_source
-    from .codegen.emit import language_for
 
-    try:
-        language_for(language, version)
-    except ValueError as error:
-        raise ArgumentError(str(error)) from None
-    record = _method(method_name)
-    options = parse_options(option_pairs)
-    if uniform and n_text is not None:
-        raise ArgumentError("give either --n or --uniform, not both")
-    if not uniform and n_text is None:
-        raise ArgumentError("give --n N (the exponent to bake in) or --uniform")
-    n = None if uniform else parse_exponent(n_text)
-    if n is not None:
-        check_method_arguments(record, n, options)
-    if out_path is not None:
-        check_writable_file(out_path)
+    record, n, options = shader_arguments(language, version, method_name, n_text, uniform,
+                                          option_pairs, out_path)
     code = shader_source(record.name, n, language=language, version=version, fma=fma,
                          uniform=uniform, **options)
     if out_path is None:

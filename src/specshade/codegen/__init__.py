@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from .emit import DEFAULT_VERSIONS, LANGUAGES, VERSIONS, emit, language_for
 from .rewrite import fuse_multiply_add, rewrite
-from .trace import Graph, TraceError, trace, trace_method, trace_runtime
+from .trace import Graph, TraceError, method_graph, trace, trace_method, trace_runtime
 
 __all__ = [
     "DEFAULT_VERSIONS",
@@ -26,6 +26,7 @@ __all__ = [
     "Graph",
     "TraceError",
     "fuse_multiply_add",
+    "method_graph",
     "rewrite",
     "shader_source",
     "trace",
@@ -88,17 +89,9 @@ def shader_source(method: str, n=None, *, language: str, version=None, uniform: 
     ValueError: unknown language 'cuda'; valid languages are: c, glsl, hlsl, metal, wgsl (aliases: msl = metal, c99 = c, c++ = c, cpp = c)
     """
     target = language_for(language, version)
-    for flag, value in (("fma", fma), ("uniform", uniform)):
-        if not isinstance(value, bool):
-            raise ValueError(f"{flag} = {value!r} must be True or False")
-    if uniform:
-        if n is not None:
-            raise ValueError("n is the shader's run-time argument with uniform=True: pass n=None")
-        graph = trace_runtime(method, **options)
-    else:
-        if n is None:
-            raise ValueError("n is required unless uniform=True")
-        graph = trace_method(method, n, **options)
+    if not isinstance(fma, bool):
+        raise ValueError(f"fma = {fma!r} must be True or False")
+    graph = method_graph(method, n, uniform=uniform, **options)
     if fma:
         graph = fuse_multiply_add(graph)
     return emit(graph, target)

@@ -60,6 +60,7 @@ __all__ = [
     "trace",
     "trace_method",
     "trace_runtime",
+    "method_graph",
 ]
 
 # The ufuncs of specshade._ops.UFUNC_KINDS a graph can hold, by numpy's name. float_power
@@ -528,3 +529,17 @@ def trace_runtime(method: str, **options) -> Graph:
     result = form.formula(clamped, *form.arguments(exponent))
     return _finish(recorder, (t, n), clamped, result, method=record.name, n=None,
                    params=dict(form.params), formula=record.formula, notes=form.notes)
+
+
+def method_graph(method: str, n=None, *, uniform: bool = False, **options) -> Graph:
+    """:func:`trace_method` at ``n``, or with ``uniform=True`` (and ``n=None``)
+    :func:`trace_runtime`: the graph that the shader exports print."""
+    if not isinstance(uniform, bool):
+        raise ValueError(f"uniform = {uniform!r} must be True or False")
+    if uniform:
+        if n is not None:
+            raise ValueError("n is the shader's run-time argument with uniform=True: pass n=None")
+        return trace_runtime(method, **options)
+    if n is None:
+        raise ValueError("n is required unless uniform=True")
+    return trace_method(method, n, **options)

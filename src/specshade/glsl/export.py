@@ -83,7 +83,7 @@ from ..codegen.emit import language_for, texture_width, writer
 from ..codegen.emit import float32_literal, header_lines
 from ..codegen.evaluate import evaluate
 from ..codegen.rewrite import rewrite
-from ..codegen.trace import Graph, Node, trace, trace_method, trace_runtime
+from ..codegen.trace import Graph, Node, method_graph, trace
 from .._validation import validate_choice
 from ..lobes import Prepared, canonical_name, get_method
 from ..lobes._forms import arccos_cephes
@@ -214,14 +214,7 @@ def glsl_graph(method: str, n=None, *, uniform: bool = False, arccos: str = "pol
                **options) -> Graph:
     """The graph that :func:`export_lobe` prints for ``spec_lobe`` (before the cross form)."""
     _check_choice(arccos, ARCCOS_MODES, "arccos")
-    if uniform:
-        if n is not None:
-            raise ValueError("n is the shader's run-time argument when uniform=True: pass n=None")
-        graph = trace_runtime(method, **options)
-    else:
-        if n is None:
-            raise ValueError("n is required unless uniform=True")
-        graph = trace_method(method, n, **options)
+    graph = method_graph(method, n, uniform=uniform, **options)
     if arccos == "polynomial" and graph.count("arccos"):
         graph = polynomial_arccos(graph)
     return graph
