@@ -15,7 +15,7 @@ from specshade.analysis.lutsize import (
     lut_size_analysis,
     required_samples,
 )
-from specshade.lobes.lut import lookup_table
+from specshade.lobes.lut import lookup_table, tabulated_row
 
 from conftest import epicenter_low
 
@@ -37,6 +37,20 @@ def brute_force_error(n: int, samples: int, interpolation: str, points: int = 40
 @pytest.mark.parametrize("n, samples", [(1, 64), (37, 300), (256, 1024)])
 def test_row_is_the_library_table_row(n, samples):
     np.testing.assert_array_equal(lut_row(n, samples), lookup_table(samples)[n - 1])
+
+
+def test_row_is_the_one_the_library_tabulates():
+    assert lut_row is tabulated_row
+
+
+@pytest.mark.parametrize("interpolation", ["linear", "nearest"])
+def test_row_and_error_under_raising_float_errors(interpolation):
+    # Small t**256 underflow by design: a caller's np.seterr(all="raise") must not stop them.
+    with np.errstate(all="raise"):
+        row = lut_row(256, 1024)
+        error = lut_epicenter_error(256, 1024, interpolation)
+    np.testing.assert_array_equal(row, lookup_table(1024)[255])
+    assert error == lut_epicenter_error(256, 1024, interpolation)
 
 
 @pytest.mark.parametrize("interpolation", ["linear", "nearest"])

@@ -22,8 +22,8 @@ $S \approx n \sqrt{1/(8 \varepsilon)}$.
 The error of one row is computed here exactly for nearest sampling (the lobe is constant on
 each sample's cell, so the extremes are at the cell ends), and for linear interpolation on a
 dense grid inside every interval, refined by a scalar search at the largest humps. The row is
-built as :func:`specshade.lobes.lut.lookup_table` builds it, without the other 255 rows, so
-that large $S$ stays cheap. The result is then measured again with :func:`specshade.fit` on
+the library's own, :func:`specshade.lobes.lut.tabulated_row`, built without the other 255 rows
+so that large $S$ stays cheap. The result is then measured again with :func:`specshade.fit` on
 the library's own table.
 
 References
@@ -39,7 +39,14 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 from scipy import optimize
 
-from ..lobes.lut import INTERPOLATIONS, MAX_SAMPLES, N_HIGH, lut_linear_formula, lut_memory_bytes
+from ..lobes.lut import (
+    INTERPOLATIONS,
+    MAX_SAMPLES,
+    N_HIGH,
+    lut_linear_formula,
+    lut_memory_bytes,
+    tabulated_row,
+)
 from ..lobes.pow2_schlick import DEFAULT_TARGET_ERROR
 
 __all__ = [
@@ -62,13 +69,9 @@ REFINED_INTERVALS = 4
 MAX_GRID_POINTS = 1 << 22
 
 
-def lut_row(n: int, samples: int) -> np.ndarray:
-    """The float32 row of exponent ``n`` (an integer in [1, 256]) of a ``samples``-wide table.
-
-    Identical to ``lookup_table(samples)[n - 1]``, without building the other 255 rows.
-    """
-    t = np.linspace(0.0, 1.0, samples)
-    return np.power(t, float(n)).astype(np.float32)
+# The float32 row of exponent n (an integer in [1, 256]) of a samples-wide table: the
+# library's own row, under the name this module has always given it.
+lut_row = tabulated_row
 
 
 def _nearest_error(row: np.ndarray, n: float, t_low: float) -> float:
@@ -137,7 +140,7 @@ def lut_epicenter_error(
     if not 2 <= int(samples) <= MAX_SAMPLES:
         raise ValueError(f"samples = {samples!r} is outside [2, {MAX_SAMPLES}]")
     n = float(n)
-    row = lut_row(int(n), int(samples))
+    row = tabulated_row(int(n), int(samples))
     t_low = epicenter ** (1.0 / n)
     if interpolation == "nearest":
         return _nearest_error(row, n, t_low)
