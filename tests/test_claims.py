@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 from scipy import optimize
 
+from specshade.analysis import claims_wording, paper
 from specshade.analysis.claims import (
     CLAIM_IDS,
     evaluate_claims,
@@ -238,3 +239,93 @@ def test_c10_lyon_edge_error_by_mpmath(claims):
     assert profile["inner_max_relative_error"] < profile["edge_relative_error"]
     assert profile["periphery_max_relative_error"] > 0.9  # the lobe is 0 where t^n is 0.016
     assert claims["C10"]["verdict"] == "reproduced"
+
+
+# --------------------------------------------------------------------------- the paper's facts
+
+
+def test_every_record_states_the_claim_as_the_paper_module_does(claims):
+    assert list(claims) == list(paper.CLAIM_STATEMENTS)
+    for claim_id, statement in paper.CLAIM_STATEMENTS.items():
+        assert claims[claim_id]["claim"] == statement.claim, claim_id
+        assert claims[claim_id]["paper_value"] == statement.paper_value, claim_id
+
+
+def test_the_statements_say_the_numbers_the_measurements_use():
+    # The claims' texts repeat the paper's numbers in words: they must say the same.
+    text = {i: s.claim + " " + str(s.paper_value) for i, s in paper.CLAIM_STATEMENTS.items()}
+    assert f"[{paper.N_LOW}, {paper.N_HIGH}]" in text["C1"]
+    assert f"n >= {paper.INFLECTION_THRESHOLD_N}" in text["C3"]
+    for n, value in paper.INFLECTION_ORDINATES:
+        assert f"y({n}) ~ {value}" in text["C3"]
+    for low, high, eps in paper.INFLECTION_BANDS:
+        assert f"{eps} for n in [{low}, {high})" in text["C3"].replace("<= ", "")
+    assert f"y > {paper.EPICENTER}" in text["C3"]
+    assert f"{100 * paper.FORMULA3_MAX_ERROR:g} %" in text["C4"]
+    assert f"{100 * paper.FORMULA4_MAX_ERROR:g} %" in text["C5"]
+    assert f"max(a) = {paper.MAX_A}" in text["C6"]
+    assert f"{paper.WORST_CASE_MULTIPLICATIONS} multiplications" in text["C6"]
+    low, high = paper.SCHLICK_RATIO_BAND
+    assert f"{low} to {high} times" in text["C7"] and f"{low}-{high} times" in text["C7"]
+    assert f"{paper.PAPER_BOUND_MIB} MB" in text["C8"]
+
+
+def _formula3(error: float) -> dict:
+    above = [256] if error > 0.02 else []
+    return {
+        "recorded": {
+            "max_relative_error": error,
+            "at_n": 256,
+            "max_relative_error_at_n": {"256": error},
+        },
+        "supporting": {"n_above_bound": above},
+    }
+
+
+def test_formula3_verdict_turns_at_the_papers_bound():
+    bound = paper.FORMULA3_MAX_ERROR
+    at_bound = claims_wording.describe_formula3_error(_formula3(bound))
+    assert at_bound["verdict"] == "reproduced"
+    assert f"within {100 * bound:g} %" in at_bound["detail"]
+    above = claims_wording.describe_formula3_error(_formula3(math.nextafter(bound, 1.0)))
+    assert above["verdict"] == "differs"
+
+
+def _ratio_measurement(low: float, high: float) -> dict:
+    ratios = {"min": low, "min_at_n": 2, "max": high, "max_at_n": 256, "median": low,
+              "at_n": {}, "exact_n": []}
+    far = {**ratios, "min": 20.0, "max": 80.0}
+    return {"recorded": {"scaled-schlick": ratios, "pow2-schlick": far},
+            "supporting": {"schlick_at_n_high": 0.1}}
+
+
+def test_ratio_verdict_follows_the_papers_band():
+    low, high = paper.SCHLICK_RATIO_BAND
+    inside = claims_wording.describe_ratio_to_schlick(_ratio_measurement(low, high))
+    assert inside["verdict"] == "reproduced" and f"lies in {low}-{high}" in inside["detail"]
+    for ratios in ((low - 0.01, high), (low, high + 0.01)):
+        outside = claims_wording.describe_ratio_to_schlick(_ratio_measurement(*ratios))
+        assert outside["verdict"] == "differs", ratios
+
+
+def test_max_a_verdict_follows_the_papers_max_a_and_multiplications():
+    def measurement(max_a: int, multiplications: int) -> dict:
+        counts = {"multiplications": multiplications, "divisions": 1, "additions": 2}
+        return {
+            "recorded": {
+                "default_policy_max_a": max_a,
+                "least_error_policy_max_a": paper.MAX_A,
+                f"least_error_policy_n_with_a_{paper.MAX_A}": 1,
+                f"operation_counts_a_{paper.MAX_A}": counts,
+                "operation_counts_default_policy_n_256": counts,
+            },
+            "supporting": {"default_policy_max_squarings": 5, "first_n_at_max_a": 100,
+                           "default_policy_max_error": 0.001, "target_error": 1 / 255,
+                           "exponents": len(paper.PAPER_N)},
+        }
+
+    six = paper.WORST_CASE_MULTIPLICATIONS
+    describe = claims_wording.describe_max_a_and_operations
+    assert describe(measurement(paper.MAX_A, six))["verdict"] == "reproduced"
+    assert describe(measurement(paper.MAX_A // 2, six))["verdict"] == "differs"
+    assert describe(measurement(paper.MAX_A, six + 1))["verdict"] == "differs"

@@ -48,6 +48,7 @@ from ..lobes.lut import (
     tabulated_row,
 )
 from ..lobes.pow2_schlick import DEFAULT_TARGET_ERROR
+from .paper import EPICENTER, PAPER_BOUND_BYTES
 
 __all__ = [
     "LutRequirement",
@@ -60,7 +61,6 @@ __all__ = [
 ]
 
 TABLE_ROWS = int(N_HIGH)  # one row per integer n in [1, 256]
-PAPER_BOUND_BYTES = 8 * 2**20  # the paper's "8 Mbytes", read as 8 MiB
 CHECK_N = (1, 2, 8, 32, 64, 128, 200, 255, 256)
 # Points per interval for the linear-interpolation error: enough to tell which intervals hold
 # the largest humps, whose tops are then refined (REFINED_INTERVALS of them).
@@ -124,7 +124,7 @@ def _linear_error(row: np.ndarray, n: float, t_low: float) -> float:
 
 
 def lut_epicenter_error(
-    n: int, samples: int, interpolation: str = "linear", epicenter: float = 0.6
+    n: int, samples: int, interpolation: str = "linear", epicenter: float = EPICENTER
 ) -> float:
     """Largest relative error of row ``n`` of a ``samples``-wide table on $t^n \\ge$ ``epicenter``.
 
@@ -206,7 +206,7 @@ def _smallest_samples(n: int, target: float, interpolation: str, epicenter: floa
 def required_samples(
     target_error: float,
     interpolation: str = "linear",
-    epicenter: float = 0.6,
+    epicenter: float = EPICENTER,
     worst_n: int = TABLE_ROWS,
     check_n=CHECK_N,
     verify_with_fit: bool = True,
@@ -264,7 +264,9 @@ def required_samples(
 
 
 def lut_size_analysis(
-    targets=(DEFAULT_TARGET_ERROR, 0.01), epicenter: float = 0.6, verify_with_fit: bool = True
+    targets=(DEFAULT_TARGET_ERROR, 0.01),
+    epicenter: float = EPICENTER,
+    verify_with_fit: bool = True,
 ) -> dict:
     """The table sizes behind the paper's 8 MB figure, for every interpolation and target.
 
