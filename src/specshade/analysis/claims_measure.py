@@ -203,7 +203,7 @@ def measure_inflection() -> dict:
         facts[f"y{n}_is_{value}"] = holds
     for (low, high, eps), holds in zip(INFLECTION_BANDS, band_holds):
         facts[f"band_{low}_{high}_within_{eps}"] = holds
-    recorded = {
+    recorded: dict[str, object] = {
         f"smallest_n_with_y_at_least_{EPICENTER}": first_above,
         "y": {str(n): v for n, v in y.items()},
     }
