@@ -22,8 +22,8 @@ $S \approx n \sqrt{1/(8 \varepsilon)}$.
 The error of one row is computed here exactly for nearest sampling (the lobe is constant on
 each sample's cell, so the extremes are at the cell ends), and for linear interpolation on a
 dense grid inside every interval, refined by a scalar search at the largest humps. The row is
-built as :func:`specshade.lobes.lut.lookup_table` builds it, without the other 255 rows, so
-that large $S$ stays cheap. The result is then measured again with :func:`specshade.fit` on
+the library's own, :func:`specshade.lobes.lut.tabulated_row`, built without the other 255 rows
+so that large $S$ stays cheap. The result is then measured again with :func:`specshade.fit` on
 the library's own table.
 
 References
@@ -39,8 +39,16 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 from scipy import optimize
 
-from ..lobes.lut import INTERPOLATIONS, MAX_SAMPLES, N_HIGH, lut_linear_formula, lut_memory_bytes
+from ..lobes.lut import (
+    INTERPOLATIONS,
+    MAX_SAMPLES,
+    N_HIGH,
+    lut_linear_formula,
+    lut_memory_bytes,
+    tabulated_row,
+)
 from ..lobes.pow2_schlick import DEFAULT_TARGET_ERROR
+from .paper import EPICENTER, PAPER_BOUND_BYTES
 
 __all__ = [
     "LutRequirement",
@@ -53,7 +61,6 @@ __all__ = [
 ]
 
 TABLE_ROWS = int(N_HIGH)  # one row per integer n in [1, 256]
-PAPER_BOUND_BYTES = 8 * 2**20  # the paper's "8 Mbytes", read as 8 MiB
 CHECK_N = (1, 2, 8, 32, 64, 128, 200, 255, 256)
 # Points per interval for the linear-interpolation error: enough to tell which intervals hold
 # the largest humps, whose tops are then refined (REFINED_INTERVALS of them).
@@ -62,13 +69,9 @@ REFINED_INTERVALS = 4
 MAX_GRID_POINTS = 1 << 22
 
 
-def lut_row(n: int, samples: int) -> np.ndarray:
-    """The float32 row of exponent ``n`` (an integer in [1, 256]) of a ``samples``-wide table.
-
-    Identical to ``lookup_table(samples)[n - 1]``, without building the other 255 rows.
-    """
-    t = np.linspace(0.0, 1.0, samples)
-    return np.power(t, float(n)).astype(np.float32)
+# The float32 row of exponent n (an integer in [1, 256]) of a samples-wide table: the
+# library's own row, under the name this module has always given it.
+lut_row = tabulated_row
 
 
 def _nearest_error(row: np.ndarray, n: float, t_low: float) -> float:
@@ -121,7 +124,7 @@ def _linear_error(row: np.ndarray, n: float, t_low: float) -> float:
 
 
 def lut_epicenter_error(
-    n: int, samples: int, interpolation: str = "linear", epicenter: float = 0.6
+    n: int, samples: int, interpolation: str = "linear", epicenter: float = EPICENTER
 ) -> float:
     """Largest relative error of row ``n`` of a ``samples``-wide table on $t^n \\ge$ ``epicenter``.
 
@@ -137,7 +140,7 @@ def lut_epicenter_error(
     if not 2 <= int(samples) <= MAX_SAMPLES:
         raise ValueError(f"samples = {samples!r} is outside [2, {MAX_SAMPLES}]")
     n = float(n)
-    row = lut_row(int(n), int(samples))
+    row = tabulated_row(int(n), int(samples))
     t_low = epicenter ** (1.0 / n)
     if interpolation == "nearest":
         return _nearest_error(row, n, t_low)
@@ -203,7 +206,7 @@ def _smallest_samples(n: int, target: float, interpolation: str, epicenter: floa
 def required_samples(
     target_error: float,
     interpolation: str = "linear",
-    epicenter: float = 0.6,
+    epicenter: float = EPICENTER,
     worst_n: int = TABLE_ROWS,
     check_n=CHECK_N,
     verify_with_fit: bool = True,
@@ -261,7 +264,9 @@ def required_samples(
 
 
 def lut_size_analysis(
-    targets=(DEFAULT_TARGET_ERROR, 0.01), epicenter: float = 0.6, verify_with_fit: bool = True
+    targets=(DEFAULT_TARGET_ERROR, 0.01),
+    epicenter: float = EPICENTER,
+    verify_with_fit: bool = True,
 ) -> dict:
     """The table sizes behind the paper's 8 MB figure, for every interpolation and target.
 
