@@ -39,6 +39,8 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 from scipy import optimize
 
+from .._validation import validate_choice
+
 from ..lobes.lut import (
     INTERPOLATIONS,
     MAX_SAMPLES,
@@ -133,10 +135,7 @@ def lut_epicenter_error(
     >>> round(lut_epicenter_error(256, 1024, "nearest"), 4)  # about n h / 2 = 256 / 2046
     0.1335
     """
-    if interpolation not in INTERPOLATIONS:
-        raise ValueError(
-            f"interpolation = {interpolation!r} must be one of {', '.join(INTERPOLATIONS)}"
-        )
+    validate_choice(interpolation, INTERPOLATIONS, "interpolation")
     if not 2 <= int(samples) <= MAX_SAMPLES:
         raise ValueError(f"samples = {samples!r} is outside [2, {MAX_SAMPLES}]")
     n = float(n)
