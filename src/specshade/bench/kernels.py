@@ -225,71 +225,12 @@ def kernel_benchmark(
     run = compiled.run_parallel
     copy_timing = time_call(lambda: run(copy, t, out), t.size, repeats)
     for n in exponents:
-        power_n = np.float32(n)
-        power = time_call(lambda: np.power(t, power_n, out=out), t.size, repeats)
-        step(f"numpy.power n={n}")
-        exact_kernel, exact_arguments = compiled.kernel_call(prepare("exact", n), t.dtype)
-        compiled_pow = time_call(
-            lambda: run(exact_kernel, t, out, *exact_arguments), t.size, repeats
-        )
-        step(f"compiled pow n={n}")
-        copy_n = time_call(lambda: run(copy, t, out), t.size, repeats)
-        step(f"compiled copy n={n}")
-        # The floor is the faster of the two copy measurements: a floor must not be noisy-low.
-        floor = min(copy_timing.median, copy_n.median)
-        baselines[str(n)] = {
-            "numpy_power": _timing_dict(power),
-            "compiled_pow": _timing_dict(compiled_pow),
-            "copy": _timing_dict(copy_n if copy_n.median == floor else copy_timing),
-        }
+        baselines[str(n)], power, floor = _baselines(n, t, out, copy, copy_timing, repeats, step)
         for method in methods:
             if method == "lut" and n > 256:
                 continue
-            prepared = prepare(method, n)
-            numpy_timing = time_call(
-                lambda: specular(t, n, method, backend="numpy"), t.size, repeats
-            )
-            step(f"{method} numpy n={n}")
-            kernel, arguments = compiled.kernel_call(prepared, t.dtype)
-            (compiled_timing, allocating, public, public_out), rounds = time_alternating(
-                [
-                    lambda: run(kernel, t, out, *arguments),
-                    lambda: run(kernel, t, np.empty_like(t), *arguments),
-                    lambda: specular(t, n, method, backend="numba"),
-                    lambda: specular(t, n, method, backend="numba", out=out),
-                ],
-                t.size,
-                repeats,
-                budget=PAIR_BUDGET * min(1.0, size / QUICK_SIZE),
-            )
-            step(f"{method} compiled n={n}")
-            native_fields = {"native": None, "compiled_vs_native": None,
-                             "native_max_abs_difference": None,
-                             "native_vs_compiled_max_abs_difference": None,
-                             "native_matches": None}
-            if native_reason is None:
-                native_fields = _native_fields(method, n, prepared, t, out, repeats)
-                step(f"{method} native n={n}")
-            records.append(
-                {
-                    "method": method,
-                    "n": n,
-                    "params": _plain(dict(prepared.params)),
-                    "numpy": _timing_dict(numpy_timing),
-                    "compiled": _timing_dict(compiled_timing),
-                    "compiled_vs_numpy_power": power.median / compiled_timing.median,
-                    "numpy_vs_numpy_power": power.median / numpy_timing.median,
-                    "compiled_vs_copy_floor": floor / compiled_timing.median,
-                    "max_rel_error": fit(method, n).max_relative_error,
-                    "kernel_allocating": _timing_dict(allocating),
-                    "public": _timing_dict(public),
-                    "public_out": _timing_dict(public_out),
-                    "public_vs_kernel": _paired_ratio(rounds[1], rounds[2]),
-                    "public_out_vs_kernel": _paired_ratio(rounds[0], rounds[3]),
-                    "public_rounds": len(rounds[0]),
-                    **native_fields,
-                }
-            )
+            records.append(_method_record(method, n, t, out, power, floor, repeats, size,
+                                          native_reason, step))
     return {
         "machine": machine_description(),
         "size": int(size),
@@ -302,6 +243,74 @@ def kernel_benchmark(
             "reason": native_reason,
         },
         "methods": records,
+    }
+
+
+def _baselines(n, t, out, copy, copy_timing, repeats, step) -> tuple:
+    """``(record, numpy.power's timing, the copy floor)`` at exponent ``n``."""
+    run = compiled.run_parallel
+    power_n = np.float32(n)
+    power = time_call(lambda: np.power(t, power_n, out=out), t.size, repeats)
+    step(f"numpy.power n={n}")
+    exact_kernel, exact_arguments = compiled.kernel_call(prepare("exact", n), t.dtype)
+    compiled_pow = time_call(lambda: run(exact_kernel, t, out, *exact_arguments), t.size, repeats)
+    step(f"compiled pow n={n}")
+    copy_n = time_call(lambda: run(copy, t, out), t.size, repeats)
+    step(f"compiled copy n={n}")
+    # The floor is the faster of the two copy measurements: a floor must not be noisy-low.
+    floor = min(copy_timing.median, copy_n.median)
+    record = {
+        "numpy_power": _timing_dict(power),
+        "compiled_pow": _timing_dict(compiled_pow),
+        "copy": _timing_dict(copy_n if copy_n.median == floor else copy_timing),
+    }
+    return record, power, floor
+
+
+def _method_record(method, n, t, out, power, floor, repeats, size, native_reason,
+                   step) -> dict:
+    """One method at one exponent: numpy, the kernel, the public call, the native anchor."""
+    run = compiled.run_parallel
+    prepared = prepare(method, n)
+    numpy_timing = time_call(lambda: specular(t, n, method, backend="numpy"), t.size, repeats)
+    step(f"{method} numpy n={n}")
+    kernel, arguments = compiled.kernel_call(prepared, t.dtype)
+    (compiled_timing, allocating, public, public_out), rounds = time_alternating(
+        [
+            lambda: run(kernel, t, out, *arguments),
+            lambda: run(kernel, t, np.empty_like(t), *arguments),
+            lambda: specular(t, n, method, backend="numba"),
+            lambda: specular(t, n, method, backend="numba", out=out),
+        ],
+        t.size,
+        repeats,
+        budget=PAIR_BUDGET * min(1.0, size / QUICK_SIZE),
+    )
+    step(f"{method} compiled n={n}")
+    native_fields = {"native": None, "compiled_vs_native": None,
+                     "native_max_abs_difference": None,
+                     "native_vs_compiled_max_abs_difference": None,
+                     "native_matches": None}
+    if native_reason is None:
+        native_fields = _native_fields(method, n, prepared, t, out, repeats)
+        step(f"{method} native n={n}")
+    return {
+        "method": method,
+        "n": n,
+        "params": _plain(dict(prepared.params)),
+        "numpy": _timing_dict(numpy_timing),
+        "compiled": _timing_dict(compiled_timing),
+        "compiled_vs_numpy_power": power.median / compiled_timing.median,
+        "numpy_vs_numpy_power": power.median / numpy_timing.median,
+        "compiled_vs_copy_floor": floor / compiled_timing.median,
+        "max_rel_error": fit(method, n).max_relative_error,
+        "kernel_allocating": _timing_dict(allocating),
+        "public": _timing_dict(public),
+        "public_out": _timing_dict(public_out),
+        "public_vs_kernel": _paired_ratio(rounds[1], rounds[2]),
+        "public_out_vs_kernel": _paired_ratio(rounds[0], rounds[3]),
+        "public_rounds": len(rounds[0]),
+        **native_fields,
     }
 
 
