@@ -466,9 +466,9 @@ def test_run_time_exponent_fitted_lobe_keeps_its_stated_error(method, squarings)
 
 
 def test_run_time_exponent_chebyshev_moves_the_lobe_as_stated():
-    from specshade.fitting import runtime as fits
+    from specshade.lobes import chebyshev as chebyshev_runtime
 
-    fit = fits.chebyshev_coefficient_fit()
+    fit = chebyshev_runtime.chebyshev_coefficient_fit()
     lobe = export_lobe("chebyshev", uniform=True)
     for n in (1.0, 5.0, 64.0, 333.0, 1024.0):
         t = np.linspace(0.0, 1.0, 4001).astype(np.float32)

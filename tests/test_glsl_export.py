@@ -11,6 +11,7 @@ import pytest
 
 from specshade.glsl import export_lobe, glsl_float, glsl_function
 from specshade.fitting import runtime as fits
+from specshade.lobes import chebyshev as chebyshev_runtime
 import inspect
 from specshade.glsl.half import fp16_error_table, fp16_lobe, fp16_max_relative_error
 from specshade.lobes import prepare
@@ -213,13 +214,13 @@ def test_taylor_polynomials_are_the_recurrence_in_n(terms):
 def test_chebyshev_coefficient_fit_stays_within_its_target():
     from specshade.lobes.chebyshev import chebyshev_power_coefficients
 
-    fit = fits.chebyshev_coefficient_fit()
-    assert fit.max_lobe_deviation <= fits.CHEBYSHEV_TARGET
+    fit = chebyshev_runtime.chebyshev_coefficient_fit()
+    assert fit.max_lobe_deviation <= chebyshev_runtime.CHEBYSHEV_TARGET
     x = np.linspace(-1.0, 1.0, 501)
     for n in (1.0, 2.5, 17.0, 300.0, 1024.0):  # not the fit's check points
         truth = np.polynomial.polynomial.polyval(x, chebyshev_power_coefficients(n, 6, 1e-3)[3])
         fitted = np.polynomial.polynomial.polyval(x, fit.power_coefficients(n))
-        assert np.max(np.abs(fitted - truth)) <= 2 * fits.CHEBYSHEV_TARGET
+        assert np.max(np.abs(fitted - truth)) <= 2 * chebyshev_runtime.CHEBYSHEV_TARGET
 
 
 # ---------------------------------------------------------------------------------------------

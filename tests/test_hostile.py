@@ -391,7 +391,7 @@ def test_a_full_device_at_out_is_an_error_and_stays_a_device(command):
 def test_the_cached_chebyshev_series_is_read_only():
     """The run-time-n Chebyshev series is cached and shared: writing to it must fail, so that
     no caller can change the code that later exports print."""
-    from specshade.fitting.runtime import chebyshev_coefficient_fit
+    from specshade.lobes.chebyshev import chebyshev_coefficient_fit
 
     series = chebyshev_coefficient_fit().series
     with pytest.raises(ValueError, match="read-only"):

@@ -16,10 +16,8 @@ Fitted parameters (``scaled-schlick``, ``pow2-schlick``, ``pow2-linear``)
     demand, where the cubic extrapolates.
 
 ``chebyshev``
-    The power-basis coefficients of the interpolant are smooth in $s = 1/n$ (the lobe, in
-    the mapped variable $x$, tends to ``cutoff``$^{(1 - x)/2}$ as $n \to \infty$): each is a
-    Chebyshev series in $s$ over $[1/1024, 1]$, of the smallest degree that moves the lobe by
-    at most :data:`CHEBYSHEV_TARGET` (:class:`CoefficientFit`).
+    Its coefficients as Chebyshev series in $1/n$:
+    :func:`specshade.lobes.chebyshev.chebyshev_coefficient_fit`.
 
 ``taylor``
     Miller's recurrence makes each coefficient $g_m(n)$ a polynomial of degree $m$ in $n$ with
@@ -44,13 +42,7 @@ PARAMETER_FIT_DEGREE = 3
 TABLE_EXPONENTS = np.arange(1.0, 257.0)
 # Exponents past the tables where the cubic in 1/n is checked against fits made on demand.
 EXTRAPOLATION_EXPONENTS = (300.0, 384.0, 512.0, 640.0, 768.0, 896.0, 1024.0)
-UNIFORM_N_RANGE = (1.0, 1024.0)
 
-CHEBYSHEV_TARGET = 1e-5
-CHEBYSHEV_MAX_FIT_DEGREE = 16
-# The lobe is compared on this many exponents (log-spaced over [1, 1024]) and cosines.
-CHEBYSHEV_CHECK_EXPONENTS = 97
-CHEBYSHEV_CHECK_POINTS = 1025
 
 
 @dataclass(frozen=True)
@@ -127,14 +119,11 @@ def _lobe_errors(method: str, squarings: int | None, n_values, parameters):
     """``(errors, minimax_errors)`` of the lobe on the epicenter at each ``n``."""
     from .minimax import error_extrema
     from .tables import fitted
-    from ..lobes import prepare
+    from ..lobes._forms import fitted_form
 
     errors, best = [], []
     for n, p in zip(n_values, parameters, strict=True):
-        if method == "scaled-schlick":
-            prepared = prepare(method, float(n), a=float(p))
-        else:
-            prepared = prepare(method, float(n), k=float(p), squarings=squarings)
+        prepared = fitted_form(method, float(p), squarings)
         errors.append(error_extrema(prepared, float(n)).max_relative_error)
         best.append(fitted(method, float(n), squarings)[1])
     return np.array(errors), np.array(best)
@@ -177,96 +166,6 @@ def parameter_fit(method: str, squarings: int | None = None) -> ParameterFit:
         max_lobe_error_increase=float(max((errors - best).max(), 0.0)),
         max_extrapolated_parameter_error=float(far_error.max()),
     )
-
-
-@dataclass(frozen=True)
-class CoefficientFit:
-    r"""The ``chebyshev`` method's power-basis coefficients as Chebyshev series in $1/n$.
-
-    Attributes
-    ----------
-    degree, cutoff
-        The method's options.
-    fit_degree
-        Degree of each series in $s = 1/n$.
-    domain
-        ``(s_low, s_high)``: the series' variable is $\sigma = 2(s - s_{low})/(s_{high} -
-        s_{low}) - 1$.
-    series
-        ``(degree + 1, fit_degree + 1)``: row ``k`` holds the Chebyshev coefficients (lowest
-        first) of the power coefficient of $x^k$.
-    max_lobe_deviation
-        Largest absolute difference between the lobe with fitted coefficients and the
-        fixed-``n`` lobe, over n in [1, 1024] (log-spaced) and t in [t_c, 1].
-    """
-
-    degree: int
-    cutoff: float
-    fit_degree: int
-    domain: tuple
-    series: np.ndarray
-    max_lobe_deviation: float
-
-    def __post_init__(self):
-        # Results are cached and shared: the caller gets a read-only copy of the series.
-        series = np.array(self.series, dtype=np.float64)
-        series.setflags(write=False)
-        object.__setattr__(self, "series", series)
-
-    def power_coefficients(self, n: float) -> np.ndarray:
-        """Power-basis coefficients in $x$, lowest degree first, at ``n``."""
-        s_low, s_high = self.domain
-        sigma = 2.0 * (1.0 / n - s_low) / (s_high - s_low) - 1.0
-        return np.array([cheb.chebval(sigma, row) for row in self.series])
-
-
-@lru_cache(maxsize=16)
-def chebyshev_coefficient_fit(degree: int = 6, cutoff: float = 1e-3) -> CoefficientFit:
-    """The smallest-degree series in $1/n$ whose lobe stays within :data:`CHEBYSHEV_TARGET`.
-
-    Examples
-    --------
-    >>> fit = chebyshev_coefficient_fit()
-    >>> fit.max_lobe_deviation <= 1e-5
-    True
-    """
-    from ..lobes.chebyshev import chebyshev_power_coefficients
-
-    low, high = UNIFORM_N_RANGE
-    domain = (1.0 / high, 1.0 / low)
-    sample_n = np.geomspace(low, high, 600)
-    samples = np.array([chebyshev_power_coefficients(n, degree, cutoff)[3] for n in sample_n])
-    check_n = np.geomspace(low, high, CHEBYSHEV_CHECK_EXPONENTS)
-    check_x = np.linspace(-1.0, 1.0, CHEBYSHEV_CHECK_POINTS)
-    truth = np.array(
-        [
-            np.polynomial.polynomial.polyval(
-                check_x, chebyshev_power_coefficients(n, degree, cutoff)[3]
-            )
-            for n in check_n
-        ]
-    )
-    best = None
-    for fit_degree in range(4, CHEBYSHEV_MAX_FIT_DEGREE + 1):
-        series = np.array(
-            [
-                cheb.Chebyshev.fit(1.0 / sample_n, samples[:, k], fit_degree, domain=domain).coef
-                for k in range(degree + 1)
-            ]
-        )
-        candidate = CoefficientFit(degree, cutoff, fit_degree, domain, series, 0.0)
-        values = np.array(
-            [
-                np.polynomial.polynomial.polyval(check_x, candidate.power_coefficients(n))
-                for n in check_n
-            ]
-        )
-        deviation = float(np.abs(values - truth).max())
-        best = CoefficientFit(degree, cutoff, fit_degree, domain, series, deviation)
-        if deviation <= CHEBYSHEV_TARGET:
-            break
-    assert best is not None  # the loop ran at least once
-    return best
 
 
 def is_power_of_two(value: float) -> bool:

@@ -16,6 +16,7 @@ from pathlib import Path
 
 from .._files import write_json
 from ..lobes._base import frozen_value, thawed_value
+from ..lobes._forms import fitted_form
 from .minimax import solve_minimax
 
 TABLE_N = tuple(range(1, 257))
@@ -34,12 +35,8 @@ def _initial_guess(method: str, n: float, squarings: int | None) -> float:
 
 
 def _maker(method: str, n: float, squarings: int | None):
-    from ..lobes import METHODS
-
-    record = METHODS[method]
-    if method == "scaled-schlick":
-        return lambda p: record.prepare(n, a=p)
-    return lambda p: record.prepare(n, k=p, squarings=squarings)
+    """The method with a trial parameter, as its ``prepare`` builds it for a given one."""
+    return lambda p: fitted_form(method, float(p), squarings)
 
 
 @lru_cache(maxsize=8192, typed=True)

@@ -9,6 +9,7 @@ import numpy as np
 
 from .._ops import jitable, literal, where_less
 from .._validation import real_as_float, short_repr
+from ._base import Prepared
 
 
 @jitable
@@ -186,3 +187,40 @@ def check_lobe_parameter(name: str, value) -> float:
     """Validate ``a`` or ``k`` of the Schlick and pow2 forms: a real in
     [:data:`PARAMETER_MIN`, :data:`PARAMETER_MAX`]."""
     return check_real_option(name, value, PARAMETER_MIN, PARAMETER_MAX)
+
+
+# ---------------------------------------------------------------------------------------------
+# The methods with a fitted parameter, as their formula and its arguments: what prepare()
+# builds for a fitted value, what the fitter tries, and what a run-time n computes.
+
+
+def scaled_schlick_arguments(a, squarings=None) -> tuple:
+    """``scaled-schlick``'s arguments for parameter ``a``: Schlick's $c = a - 1$."""
+    return (a - 1.0,)
+
+
+def pow2_schlick_arguments(k, squarings: int) -> tuple:
+    """``pow2-schlick``'s arguments for ``k`` and ``j`` squarings."""
+    return (k - 1.0, squarings, squaring_floor(squarings))
+
+
+def pow2_linear_arguments(k, squarings: int) -> tuple:
+    """``pow2-linear``'s arguments for slope ``k`` and ``j`` squarings."""
+    return (k, squarings, squaring_floor(squarings))
+
+
+FITTED_FORMS = {
+    "scaled-schlick": (schlick_quotient, scaled_schlick_arguments),
+    "pow2-schlick": (pow2_schlick_form, pow2_schlick_arguments),
+    "pow2-linear": (pow2_linear_form, pow2_linear_arguments),
+}
+
+
+def fitted_form(method: str, parameter: float, squarings: int | None) -> Prepared:
+    """``method`` (one of :data:`FITTED_FORMS`) with its parameter (``a`` or ``k``) given."""
+    formula, arguments = FITTED_FORMS[method]
+    if squarings is None:
+        return Prepared(formula, arguments(parameter), {"a": parameter})
+    return Prepared(formula, arguments(parameter, squarings),
+                    {"k": parameter, "squarings": squarings, "a": 2**squarings})
+

@@ -20,6 +20,8 @@ J. C. Mason and D. C. Handscomb, Chebyshev Polynomials, Chapman & Hall, 2003, ch
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from numpy.polynomial import chebyshev as cheb
@@ -66,7 +68,7 @@ def clenshaw(x, coefficients_low_first):
 def chebyshev_runtime_arguments(n, cutoff: float, fit) -> tuple:
     r"""The formula's arguments from a run-time ``n``: $t_c = 2^{\log_2(\mathrm{cutoff})/n}$,
     the map onto [-1, 1], and each power coefficient as a Chebyshev series in $1/n$ (``fit``,
-    a :class:`specshade.fitting.runtime.CoefficientFit`)."""
+    a :class:`CoefficientFit`)."""
     t_c = np.exp2(math.log2(cutoff) / n)
     scale = 2.0 / (1.0 - t_c)
     offset = -(1.0 + t_c) / (1.0 - t_c)
@@ -82,9 +84,105 @@ def _checked(degree, cutoff) -> tuple:
     return degree, cutoff
 
 
-def _runtime(degree: int = 6, cutoff: float = 1e-3) -> RuntimeForm:
-    from ..fitting.runtime import chebyshev_coefficient_fit
+# Run-time n: the coefficients as Chebyshev series in 1/n.
+RUNTIME_N_RANGE = (1.0, 1024.0)
+CHEBYSHEV_TARGET = 1e-5
+CHEBYSHEV_MAX_FIT_DEGREE = 16
+# The lobe is compared on this many exponents (log-spaced over [1, 1024]) and cosines.
+CHEBYSHEV_CHECK_EXPONENTS = 97
+CHEBYSHEV_CHECK_POINTS = 1025
 
+
+@dataclass(frozen=True)
+class CoefficientFit:
+    r"""The ``chebyshev`` method's power-basis coefficients as Chebyshev series in $1/n$.
+
+    Attributes
+    ----------
+    degree, cutoff
+        The method's options.
+    fit_degree
+        Degree of each series in $s = 1/n$.
+    domain
+        ``(s_low, s_high)``: the series' variable is $\sigma = 2(s - s_{low})/(s_{high} -
+        s_{low}) - 1$.
+    series
+        ``(degree + 1, fit_degree + 1)``: row ``k`` holds the Chebyshev coefficients (lowest
+        first) of the power coefficient of $x^k$.
+    max_lobe_deviation
+        Largest absolute difference between the lobe with fitted coefficients and the
+        fixed-``n`` lobe, over n in [1, 1024] (log-spaced) and t in [t_c, 1].
+    """
+
+    degree: int
+    cutoff: float
+    fit_degree: int
+    domain: tuple
+    series: np.ndarray
+    max_lobe_deviation: float
+
+    def __post_init__(self):
+        # Results are cached and shared: the caller gets a read-only copy of the series.
+        series = np.array(self.series, dtype=np.float64)
+        series.setflags(write=False)
+        object.__setattr__(self, "series", series)
+
+    def power_coefficients(self, n: float) -> np.ndarray:
+        """Power-basis coefficients in $x$, lowest degree first, at ``n``."""
+        s_low, s_high = self.domain
+        sigma = 2.0 * (1.0 / n - s_low) / (s_high - s_low) - 1.0
+        return np.array([cheb.chebval(sigma, row) for row in self.series])
+
+
+@lru_cache(maxsize=16)
+def chebyshev_coefficient_fit(degree: int = 6, cutoff: float = 1e-3) -> CoefficientFit:
+    """The smallest-degree series in $1/n$ whose lobe stays within :data:`CHEBYSHEV_TARGET`.
+
+    Examples
+    --------
+    >>> fit = chebyshev_coefficient_fit()
+    >>> fit.max_lobe_deviation <= 1e-5
+    True
+    """
+    low, high = RUNTIME_N_RANGE
+    domain = (1.0 / high, 1.0 / low)
+    sample_n = np.geomspace(low, high, 600)
+    samples = np.array([chebyshev_power_coefficients(n, degree, cutoff)[3] for n in sample_n])
+    check_n = np.geomspace(low, high, CHEBYSHEV_CHECK_EXPONENTS)
+    check_x = np.linspace(-1.0, 1.0, CHEBYSHEV_CHECK_POINTS)
+    truth = np.array(
+        [
+            np.polynomial.polynomial.polyval(
+                check_x, chebyshev_power_coefficients(n, degree, cutoff)[3]
+            )
+            for n in check_n
+        ]
+    )
+    best = None
+    for fit_degree in range(4, CHEBYSHEV_MAX_FIT_DEGREE + 1):
+        series = np.array(
+            [
+                cheb.Chebyshev.fit(1.0 / sample_n, samples[:, k], fit_degree, domain=domain).coef
+                for k in range(degree + 1)
+            ]
+        )
+        candidate = CoefficientFit(degree, cutoff, fit_degree, domain, series, 0.0)
+        values = np.array(
+            [
+                np.polynomial.polynomial.polyval(check_x, candidate.power_coefficients(n))
+                for n in check_n
+            ]
+        )
+        deviation = float(np.abs(values - truth).max())
+        best = CoefficientFit(degree, cutoff, fit_degree, domain, series, deviation)
+        if deviation <= CHEBYSHEV_TARGET:
+            break
+    assert best is not None  # the loop ran at least once
+    return best
+
+
+
+def _runtime(degree: int = 6, cutoff: float = 1e-3) -> RuntimeForm:
     degree, cutoff = _checked(degree, cutoff)
     fit = chebyshev_coefficient_fit(degree, cutoff)
     return RuntimeForm(

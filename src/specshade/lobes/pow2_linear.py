@@ -19,7 +19,7 @@ Lyon (1993), Apple Technical Report #43; the fitted slope is specshade's own.
 from __future__ import annotations
 
 from ._base import LobeMethod, Prepared
-from ._forms import pow2_linear_form, squaring_floor
+from ._forms import fitted_form
 from .pow2_schlick import DEFAULT_MAX_SQUARINGS, DEFAULT_TARGET_ERROR, prepare_pow2, runtime_pow2
 
 
@@ -34,15 +34,12 @@ def _prepare(
     k, j = prepare_pow2(
         "pow2-linear", n, k, squarings, target_error, max_squarings, epicenter
     )
-    return Prepared(
-        pow2_linear_form, (k, j, squaring_floor(j)), {"k": k, "squarings": j, "a": 2**j}
-    )
+    return fitted_form("pow2-linear", k, j)
 
 
 def _runtime(squarings=None, k=None, target_error=DEFAULT_TARGET_ERROR,
              max_squarings=DEFAULT_MAX_SQUARINGS, epicenter=0.6):
-    return runtime_pow2("pow2-linear", pow2_linear_form, lambda k: k, squarings, k,
-                        target_error, max_squarings, epicenter)
+    return runtime_pow2("pow2-linear", squarings, k, target_error, max_squarings, epicenter)
 
 
 METHOD = LobeMethod(

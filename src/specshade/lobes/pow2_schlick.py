@@ -37,8 +37,8 @@ from ._forms import (
     check_integer_option,
     check_lobe_parameter,
     check_positive_float,
-    pow2_schlick_form,
-    squaring_floor,
+    fitted_form,
+    FITTED_FORMS,
 )
 from .scaled_schlick import check_runtime_fit
 from .._validation import validate_epicenter
@@ -73,10 +73,9 @@ def prepare_pow2(name, n, k, squarings, target_error, max_squarings, epicenter):
     return k, squarings
 
 
-def runtime_pow2(name, form, constant, squarings, k, target_error, max_squarings, epicenter):
+def runtime_pow2(name, squarings, k, target_error, max_squarings, epicenter):
     """Shared run-time-``n`` form of ``pow2-schlick`` and ``pow2-linear``: ``j`` fixed by
-    ``squarings``, ``k`` a function of ``n`` fitted to the tables; ``constant(k)`` is the
-    formula's constant."""
+    ``squarings``, ``k`` a function of ``n`` fitted to the tables."""
     from ..fitting.runtime import parameter_fit, parameter_notes, runtime_parameter
 
     check_runtime_fit(name, "k", k, epicenter)
@@ -89,10 +88,10 @@ def runtime_pow2(name, form, constant, squarings, k, target_error, max_squarings
     j = RUNTIME_SQUARINGS if squarings is None else squarings
     j = check_integer_option("squarings", j, 0, RUNTIME_MAX_SQUARINGS)
     fit = parameter_fit(name, j)
-    floor = squaring_floor(j)
+    form, arguments = FITTED_FORMS[name]
     return RuntimeForm(
         form,
-        lambda n: (constant(runtime_parameter(fit, n)), j, floor),
+        lambda n: arguments(runtime_parameter(fit, n), j),
         {"squarings": j},
         (f"j = {j} squarings for every n (option squarings).",) + parameter_notes(fit, "k"),
     )
@@ -100,8 +99,7 @@ def runtime_pow2(name, form, constant, squarings, k, target_error, max_squarings
 
 def _runtime(squarings=None, k=None, target_error=DEFAULT_TARGET_ERROR,
              max_squarings=DEFAULT_MAX_SQUARINGS, epicenter=0.6) -> RuntimeForm:
-    return runtime_pow2("pow2-schlick", pow2_schlick_form, lambda k: k - 1.0, squarings, k,
-                        target_error, max_squarings, epicenter)
+    return runtime_pow2("pow2-schlick", squarings, k, target_error, max_squarings, epicenter)
 
 
 def _prepare(
@@ -115,9 +113,7 @@ def _prepare(
     k, j = prepare_pow2(
         "pow2-schlick", n, k, squarings, target_error, max_squarings, epicenter
     )
-    return Prepared(
-        pow2_schlick_form, (k - 1.0, j, squaring_floor(j)), {"k": k, "squarings": j, "a": 2**j}
-    )
+    return fitted_form("pow2-schlick", k, j)
 
 
 METHOD = LobeMethod(

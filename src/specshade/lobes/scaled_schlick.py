@@ -23,7 +23,12 @@ The source paper, formula (3); Schlick (1994).
 from __future__ import annotations
 
 from ._base import LobeMethod, Prepared, RuntimeForm
-from ._forms import check_lobe_parameter, schlick_quotient
+from ._forms import (
+    check_lobe_parameter,
+    fitted_form,
+    scaled_schlick_arguments,
+    schlick_quotient,
+)
 from .._validation import validate_epicenter
 
 
@@ -33,8 +38,7 @@ def _prepare(n: float, a: float | None = None, epicenter: float = 0.6) -> Prepar
         from ..fitting.tables import fitted_parameter
 
         a = fitted_parameter("scaled-schlick", n, None, epicenter)
-    a = check_lobe_parameter("a", a)
-    return Prepared(schlick_quotient, (a - 1.0,), {"a": a})
+    return fitted_form("scaled-schlick", check_lobe_parameter("a", a), None)
 
 
 def check_runtime_fit(name: str, fixed: str, value, epicenter) -> None:
@@ -62,7 +66,7 @@ def _runtime(a: float | None = None, epicenter: float = 0.6) -> RuntimeForm:
     fit = parameter_fit("scaled-schlick", None)
     return RuntimeForm(
         schlick_quotient,
-        lambda n: (runtime_parameter(fit, n) - 1.0,),
+        lambda n: scaled_schlick_arguments(runtime_parameter(fit, n)),
         {},
         parameter_notes(fit, "a"),
     )
