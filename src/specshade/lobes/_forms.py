@@ -7,7 +7,7 @@ import numbers
 
 import numpy as np
 
-from .._ops import jitable, literal, where_less
+from .._ops import gather, jitable, literal, where_less
 from .._validation import real_as_float, short_repr
 from ._base import Prepared
 
@@ -223,4 +223,32 @@ def fitted_form(method: str, parameter: float, squarings: int | None) -> Prepare
         return Prepared(formula, arguments(parameter), {"a": parameter})
     return Prepared(formula, arguments(parameter, squarings),
                     {"k": parameter, "squarings": squarings, "a": 2**squarings})
+
+
+def interpolated_row(table, n, first_n: float = 1.0) -> tuple:
+    r"""Row ``n`` of a table of per-exponent constants, for a run-time ``n``.
+
+    ``table`` is a read-only float32 array of shape ``(rows, columns)`` whose row ``r``
+    holds the constants of exponent ``first_n + r``; the row of a fractional ``n`` is the
+    linear blend of the rows of $\lfloor n floor$ and $\lfloor n floor + 1$ (the last
+    row for the largest ``n``). Written with the operations of a formula (table reads by
+    :func:`~specshade._ops.gather`), so a shader computes it from the same table.
+    Returns one value per column.
+
+    Examples
+    --------
+    >>> table = np.array([[1.0, 10.0], [2.0, 20.0], [4.0, 40.0]], dtype=np.float32)
+    >>> [float(v) for v in interpolated_row(table, np.float32(2.5))]
+    [3.0, 30.0]
+    """
+    rows, columns = table.shape
+    flat = table.reshape(-1)
+    lower = np.minimum(np.floor(n), first_n + (rows - 2))
+    weight = n - lower
+    start = (lower - first_n) * float(columns)
+    return tuple(
+        (1.0 - weight) * gather(flat, start + float(k))
+        + weight * gather(flat, start + float(k + columns))
+        for k in range(columns)
+    )
 
