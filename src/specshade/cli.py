@@ -806,8 +806,11 @@ def glsl_command(method_name, n_text, uniform, precision, one_minus_t, arccos, o
 
 
 @cli.command("shader")
-@click.option("--lang", "language", required=True, metavar="L",
+@click.option("--lang", "language", default=None, metavar="L",
               help="c, glsl, hlsl, msl (metal) or wgsl.")
+@click.option("--target", "target", default=None, metavar="T",
+              help="three: an onBeforeCompile patch of three.js's MeshPhongMaterial "
+                   "(JavaScript), instead of --lang.")
 @click.option("--method", "method_name", required=True, metavar="M", help="A method name.")
 @click.option("--n", "n_text", required=True, metavar="N", help="The exponent to bake in.")
 @click.option("--version", "version", default=None, metavar="V",
@@ -816,13 +819,25 @@ def glsl_command(method_name, n_text, uniform, precision, one_minus_t, arccos, o
 @click.option("--out", "out_path", type=click.Path(dir_okay=False, path_type=Path),
               default=None, help="Write the code here instead of printing it.")
 @_option_option
-def shader_command(language, method_name, n_text, version, fma, out_path, option_pairs) -> None:
+def shader_command(language, target, method_name, n_text, version, fma, out_path,
+                   option_pairs) -> None:
     """Print METHOD as a function spec_lobe in a shader language, traced from its formula."""
     from .codegen import shader_source
     from .codegen.emit import language_for
+    from .codegen.three import TARGETS, three_patch
 
+    if target is not None:
+        if target.lower() not in TARGETS:
+            raise ArgumentError(f"unknown target {target!r}; valid targets are: "
+                                f"{', '.join(TARGETS)}")
+        if language is not None or version is not None or fma:
+            raise ArgumentError("--target three writes JavaScript with GLSL ES 3.00 inside: "
+                                "give it without --lang, --version and --fma")
+    elif language is None:
+        raise ArgumentError("give --lang (c, glsl, hlsl, msl or wgsl) or --target three")
     try:
-        language_for(language, version)
+        if target is None:
+            language_for(language, version)
     except ValueError as error:
         raise ArgumentError(str(error)) from None
     record = _method(method_name)
@@ -831,8 +846,11 @@ def shader_command(language, method_name, n_text, version, fma, out_path, option
     check_method_arguments(record, n, options)
     if out_path is not None:
         check_writable_file(out_path)
-    code = shader_source(record.name, n, language=language, version=version, fma=fma,
-                         **options)
+    if target is not None:
+        code = three_patch(record.name, n, **options)
+    else:
+        code = shader_source(record.name, n, language=language, version=version, fma=fma,
+                             **options)
     if out_path is None:
         click.echo(code, nl=not code.endswith("\n"))
         return
