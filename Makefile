@@ -4,7 +4,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 REPORT_DIR ?= specshade-report
 
-.PHONY: report test tables bench clean
+.PHONY: report test tables bench clean node_modules
 
 $(BIN)/specshade: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -15,11 +15,17 @@ $(BIN)/specshade: pyproject.toml
 report: $(BIN)/specshade
 	$(BIN)/specshade report --out $(REPORT_DIR)
 
-test: $(BIN)/specshade
+test: $(BIN)/specshade node_modules
 	$(BIN)/python -m pytest -n 2 -q
+
+# three.js for the browser tests (package.json), into the ignored node_modules/.
+node_modules:
+	@if [ -f node_modules/three/package.json ]; then :; \
+	elif command -v npm >/dev/null 2>&1; then npm install --no-audit --no-fund --no-package-lock; \
+	else echo "npm is missing: the three.js browser tests will skip (apt-get install npm)"; fi
 
 tables: $(BIN)/specshade
 	$(BIN)/specshade tables
 
 clean:
-	rm -rf $(REPORT_DIR) .pytest_cache
+	rm -rf $(REPORT_DIR) .pytest_cache node_modules

@@ -64,6 +64,7 @@ def test_the_wheel_holds_every_file_of_the_package(installed):
         names = set(archive.namelist())
     assert "specshade/fitting/data/tables.json" in names
     assert "specshade/__main__.py" in names
+    assert "specshade/analysis/explorer_static/explorer.js" in names
     assert package_files() <= names, sorted(package_files() - names)
 
 
@@ -88,7 +89,7 @@ def test_the_installed_copy_writes_the_report_from_any_folder(installed, tmp_pat
         os.umask(old_umask)
     assert (out / "index.html").read_text(encoding="utf-8").startswith("<!DOCTYPE html>")
     for name in ("claims.json", "methods.json", "lut_size.json", "fig1_taylor.png",
-                 "teapot.png"):
+                 "teapot.png", "explorer.html"):
         assert (out / name).stat().st_size > 0, name
     for path in [out, *out.rglob("*")]:
         mode = stat.S_IMODE(path.stat().st_mode)

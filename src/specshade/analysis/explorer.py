@@ -52,6 +52,7 @@ __all__ = [
     "explorer_data",
     "explorer_html",
     "explorer_lobe",
+    "explorer_section",
     "write_explorer",
 ]
 
@@ -390,3 +391,22 @@ def write_explorer(out_dir, data: dict | None = None):
     from pathlib import Path
 
     return write_text(Path(out_dir) / "explorer.html", explorer_html(data))
+
+
+def explorer_section(context):
+    """The report's section: writes ``explorer.html`` beside ``index.html`` and links it."""
+    from .report import Section
+
+    path = write_explorer(context.out_dir)
+    context.advance("explorer")
+    link = html.escape(path.name)
+    body = (
+        f'<p><a href="{link}">Open the lobe explorer</a>: every method on the teapot, the '
+        "spheres row or a plot against <code>t</code>, for any <code>n</code>, drawn live by "
+        "WebGL 2 with the GLSL that specshade exports for a run-time <code>n</code>; the "
+        "approximation, the exact lobe or their difference as a heat map, with the fitted "
+        "constants, errors and operation counts measured here, and the shader's own error "
+        "measured on the GPU. It works opened from disk; the URL holds the view, e.g. "
+        f"<code>{link}?method=pow2-schlick&amp;n=64&amp;scene=teapot</code>.</p>"
+    )
+    return Section("explorer", "The lobe explorer", body)

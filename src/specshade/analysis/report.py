@@ -340,12 +340,20 @@ def build_data_files(context: ReportContext) -> Section:
     return Section("data", "Data files", f"<ul>{items}</ul>")
 
 
+def build_explorer(context: ReportContext) -> Section:
+    """``explorer.html`` beside the page: the lobe live in WebGL 2 (:mod:`.explorer`)."""
+    from .explorer import explorer_section
+
+    return explorer_section(context)
+
+
 STANDARD_SECTIONS: tuple[SectionBuilder, ...] = (
     SectionBuilder("introduction", 1, build_intro),
     SectionBuilder("claims", 1, build_claims),
     SectionBuilder("figures", len(FIGURES), build_figures),
     SectionBuilder("methods", len(method_names()), build_methods),
     SectionBuilder("lookup-table size", 1, build_lut_size),
+    SectionBuilder("explorer", 1, build_explorer),
 )
 DATA_SECTION = SectionBuilder("data files", 1, build_data_files)
 
