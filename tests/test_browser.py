@@ -229,6 +229,32 @@ def test_the_controls_redraw_and_keep_the_url_in_step(page, explorer):
     assert page.errors == []
 
 
+def test_dragging_orbits_the_camera_and_the_reference_view_comes_back(page, explorer):
+    open_explorer(page, explorer, "?method=pow2-schlick&n=64&scene=teapot")
+    reference = explorer_frame(page)
+    box = page.page.locator("#frame").bounding_box()
+    page.page.mouse.move(box["x"] + 200, box["y"] + 150)
+    page.page.mouse.down()
+    page.page.mouse.move(box["x"] + 260, box["y"] + 140, steps=4)
+    page.page.mouse.up()
+    turned = explorer_frame(page)
+    assert highlight_difference(turned, reference) > 1.0
+    page.page.click("#reset-view")
+    np.testing.assert_array_equal(explorer_frame(page), reference)
+    assert page.errors == []
+
+
+def test_the_spheres_frame_matches_the_software_renderer(page, explorer):
+    from specshade.render.image import to_srgb8
+
+    state = open_explorer(page, explorer, "?method=pow2-schlick&n=64&scene=spheres")
+    image = explorer_frame(page)
+    # The software renderer's frame without the labels (the page draws them as text).
+    result = render("spheres", "pow2-schlick", None, size=(image.shape[1], image.shape[0]),
+                    squarings=state["option"])
+    assert share_within(image, to_srgb8(result.linear), AGREEMENT_STEPS) >= AGREEMENT_SHARE
+
+
 # --------------------------------------------------------------------------- three.js
 
 

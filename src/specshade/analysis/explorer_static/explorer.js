@@ -240,8 +240,9 @@
       gl.vertexAttrib3f(faceCenter, 0, 0, 0);
     }
     const u = (name) => gl.getUniformLocation(program, name);
-    gl.uniformMatrix4fv(u("world_to_clip"), false, new Float32Array(scene.world_to_clip));
-    gl.uniform3fv(u("eye"), scene.eye);
+    const view = orbit.eye ? orbitCamera(scene) : { matrix: scene.world_to_clip, eye: scene.eye };
+    gl.uniformMatrix4fv(u("world_to_clip"), false, new Float32Array(view.matrix));
+    gl.uniform3fv(u("eye"), view.eye);
     gl.uniform3fv(u("ambient"), scene.ambient);
     gl.uniform1i(u("phong_lobe"), 0);
     gl.uniform1i(u("normalize_energy"), 0);
@@ -273,6 +274,85 @@
       div.style.top = label.y + "px";
       labels.appendChild(div);
     }
+  }
+
+  // ---------------------------------------------------------------- orbiting the camera
+
+  // Dragging moves the eye around the target (the lights stay where they are in the world);
+  // until then, and after "back to the reference view", the frame uses specshade's own
+  // world-to-clip matrix, the software renderer's camera.
+  const orbit = { eye: null, scene: null };
+
+  const sub = (a, b) => [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+  const dot = (a, b) => a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+  const cross = (a, b) => [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                           a[0] * b[1] - a[1] * b[0]];
+  const scale = (a, s) => [a[0] * s, a[1] * s, a[2] * s];
+  const unit = (a) => scale(a, 1 / Math.sqrt(dot(a, a)));
+
+  function rotate(v, axis, angle) {
+    // Rodrigues' rotation of v about the unit axis.
+    const c = Math.cos(angle), s = Math.sin(angle);
+    const k = cross(axis, v), d = dot(axis, v) * (1 - c);
+    return [v[0] * c + k[0] * s + axis[0] * d, v[1] * c + k[1] * s + axis[1] * d,
+            v[2] * c + k[2] * s + axis[2] * d];
+  }
+
+  function orbitCamera(scene) {
+    // The software renderer's projection (specshade.gl.renderer.world_to_clip) for the
+    // orbited eye, with the depth range widened to keep the scene between the planes.
+    const eye = orbit.eye, target = scene.target, up = unit(scene.up);
+    const forward = unit(sub(target, eye));
+    const right = unit(cross(forward, up));
+    const trueUp = cross(right, forward);
+    const rows = [right, trueUp, scale(forward, -1)];
+    const s_y = 1 / Math.tan(scene.field_of_view * Math.PI / 360);
+    const s_x = s_y / (scene.width / scene.height);
+    const near = 0.5 * scene.near_far[0], far = 2 * scene.near_far[1];
+    const view = [];  // 3x4, world to eye coordinates
+    for (const row of rows) view.push([row[0], row[1], row[2], -dot(row, eye)]);
+    const clip = [];  // 4x4, world to clip coordinates
+    const a = -(far + near) / (far - near), b = -2 * far * near / (far - near);
+    clip[0] = [s_x * view[0][0], s_x * view[0][1], s_x * view[0][2], s_x * view[0][3]];
+    clip[1] = [s_y * view[1][0], s_y * view[1][1], s_y * view[1][2], s_y * view[1][3]];
+    clip[2] = [a * view[2][0], a * view[2][1], a * view[2][2], a * view[2][3] + b];
+    clip[3] = [-view[2][0], -view[2][1], -view[2][2], -view[2][3]];
+    const matrix = [];
+    for (let column = 0; column < 4; ++column) {
+      for (let r = 0; r < 4; ++r) matrix.push(clip[r][column]);
+    }
+    return { matrix, eye };
+  }
+
+  function startOrbit() {
+    let last = null;
+    canvas.addEventListener("pointerdown", (event) => {
+      last = [event.clientX, event.clientY];
+      canvas.setPointerCapture(event.pointerId);
+    });
+    canvas.addEventListener("pointerup", () => { last = null; });
+    canvas.addEventListener("pointermove", (event) => {
+      if (!last || current.scene === "plot") return;
+      const scene = DATA.scenes[current.scene];
+      if (orbit.scene !== current.scene) orbit.eye = null;
+      const eye = orbit.eye || scene.eye;
+      const up = unit(scene.up);
+      let offset = sub(eye, scene.target);
+      offset = rotate(offset, up, -(event.clientX - last[0]) * 0.01);
+      const right = unit(cross(up, offset));
+      const tilted = rotate(offset, right, (event.clientY - last[1]) * 0.01);
+      // Not over the pole: the up direction must stay off the viewing direction.
+      if (Math.abs(dot(unit(tilted), up)) < 0.98) offset = tilted;
+      orbit.eye = [scene.target[0] + offset[0], scene.target[1] + offset[1],
+                   scene.target[2] + offset[2]];
+      orbit.scene = current.scene;
+      last = [event.clientX, event.clientY];
+      render(current, false);
+    });
+    $("reset-view").addEventListener("click", () => {
+      orbit.eye = null;
+      render(current, false);
+    });
   }
 
   function srgb(value) {
@@ -379,7 +459,13 @@
     context.fillStyle = "#c0392b";
     context.fillText(`${state.method} (the shader, on the GPU)`, right - 200, top + 32);
     context.fillStyle = "#555";
-    context.fillText("epicenter 0.6 \u2264 t^n \u2264 1", x(epicenterLow, tLow) + 4, bottom - 6);
+    context.textAlign = "right";
+    context.fillText("epicenter 0.6 \u2264 t^n \u2264 1 \u2192", x(epicenterLow, tLow) - 4,
+                     bottom - 6);
+    context.textAlign = "left";
+    for (const tick of [0, 0.5, 1]) {
+      context.fillText(String(tick), left - 22, y(tick) + 4);
+    }
 
     // The relative error on the epicenter.
     const [top2, bottom2] = panels[1];
@@ -581,6 +667,14 @@
     $("labels").hidden = plot;
     if (plot) drawPlot(state, entry, measured);
     else drawFrame(state, entry);
+    if (orbit.scene !== state.scene) orbit.eye = null;
+    $("reset-view").hidden = plot || !orbit.eye;
+    $("view-note").textContent = plot ? "" : (orbit.eye
+      ? "Orbited view: drag to turn the camera; the lights stay in place."
+      : "The software renderer's camera, lights and materials (Phong shading, Blinn lobe); " +
+        "drag to turn the camera.") + (state.scene === "spheres"
+      ? " The spheres carry their own exponents n = 1, 4, 16, 64, 256; the n control sets " +
+        "the readouts and the plot." : "");
     $("legend").innerHTML = state.view === "error" && !plot
       ? `|approximation - exact| in sRGB: 0 <span class="bar"></span> ${state.scale}/255`
       : "";
@@ -638,6 +732,7 @@
       $("n").value = Number(Math.pow(2, Number($("n-range").value)).toPrecision(4));
       render(readControls(), true);
     });
+    startOrbit();
     render(state, false);
     explorer.ready = true;
     document.body.dataset.ready = "true";
