@@ -110,7 +110,7 @@ def test_the_explorer_loads_from_disk_and_draws_without_errors(
         assert np.count_nonzero(frame.max(axis=2)) > 0.05 * frame.shape[0] * frame.shape[1]
     # The page shows the shader it draws with: the library's export, not its own.
     shown = page.page.locator("#shader-code").text_content()
-    assert shown.startswith(f"// specshade {method}:")
+    assert shown.startswith(f"// specshade {method}")
     assert "float spec_lobe(float t, float n)" in shown
 
 

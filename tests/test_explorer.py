@@ -49,13 +49,15 @@ def test_every_method_and_option_value_carries_the_library_export(data):
         assert sorted(method["variants"]) == sorted("" if v is None else str(v) for v in values)
         for key, variant in method["variants"].items():
             options = {option: int(key)} if option else {}
-            assert variant["lobe"]["code"] == export_lobe(name, uniform=True, **options).code
-    assert data["exact"]["code"] == export_lobe("exact", uniform=True, name="spec_exact").code
+            expected = export_lobe(name, uniform=True, version="300 es", **options)
+            assert variant["lobe"]["code"] == expected.code
+    exact = export_lobe("exact", uniform=True, name="spec_exact", version="300 es")
+    assert data["exact"]["code"] == exact.code
 
 
 def test_the_lut_table_is_embedded_as_float32_bit_for_bit(data):
     (sampler, table), = data["methods"]["lut"]["variants"][""]["lobe"]["textures"].items()
-    expected = export_lobe("lut", uniform=True).textures[sampler]
+    expected = export_lobe("lut", uniform=True, version="300 es").textures[sampler]
     values = np.frombuffer(base64.b64decode(table["base64"]), dtype="<f4")
     assert (table["height"], table["width"]) == expected.shape
     np.testing.assert_array_equal(values.reshape(expected.shape), expected)

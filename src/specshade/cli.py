@@ -766,14 +766,21 @@ def compare_command(scene, methods_text, n_text, size_text, out_dir, shading, lo
               help="'cross' also prints spec_lobe_nh(N, H) with 1 - N.H = |NxH|^2/(1 + N.H).")
 @click.option("--arccos", type=click.Choice(["polynomial", "builtin"]), default="polynomial",
               show_default=True, help="How methods in the angle compute it.")
+@click.option("--version", "version", default="330", show_default=True, metavar="V",
+              help="The GLSL version: 100, '300 es', 330 or 450.")
 @click.option("--out", "out_path", type=click.Path(dir_okay=False, path_type=Path),
               default=None, help="Write the code here (and a lut's tables beside it, .npy).")
 @_option_option
-def glsl_command(method_name, n_text, uniform, precision, one_minus_t, arccos, out_path,
-                 option_pairs) -> None:
+def glsl_command(method_name, n_text, uniform, precision, one_minus_t, arccos, version,
+                 out_path, option_pairs) -> None:
     """Print METHOD as a self-contained GLSL function float spec_lobe(float t)."""
+    from .codegen.emit import language_for
     from .glsl import export_lobe
 
+    try:
+        language_for("glsl", version)
+    except ValueError as error:
+        raise ArgumentError(str(error)) from None
     record = _method(method_name)
     options = parse_options(option_pairs)
     if uniform and n_text is not None:
@@ -786,7 +793,7 @@ def glsl_command(method_name, n_text, uniform, precision, one_minus_t, arccos, o
     if out_path is not None:
         check_writable_file(out_path)
     lobe = export_lobe(record.name, n, uniform=uniform, precision=precision,
-                       one_minus_t=one_minus_t, arccos=arccos, **options)
+                       one_minus_t=one_minus_t, arccos=arccos, version=version, **options)
     if out_path is None:
         if lobe.textures:
             raise ArgumentError(f"method {record.name!r} needs a table: give --out FILE so "
@@ -812,14 +819,17 @@ def glsl_command(method_name, n_text, uniform, precision, one_minus_t, arccos, o
               help="three: an onBeforeCompile patch of three.js's MeshPhongMaterial "
                    "(JavaScript), instead of --lang.")
 @click.option("--method", "method_name", required=True, metavar="M", help="A method name.")
-@click.option("--n", "n_text", required=True, metavar="N", help="The exponent to bake in.")
+@click.option("--n", "n_text", default=None, metavar="N",
+              help="The exponent to bake in (not with --uniform).")
+@click.option("--uniform", is_flag=True,
+              help="spec_lobe(t, n) with the exponent a run-time argument.")
 @click.option("--version", "version", default=None, metavar="V",
               help="The language version (GLSL: 100, '300 es', 330, 450; HLSL: 5_0, 6_0).")
 @click.option("--fma", is_flag=True, help="Fuse a*b + c into fma (mad in HLSL).")
 @click.option("--out", "out_path", type=click.Path(dir_okay=False, path_type=Path),
               default=None, help="Write the code here instead of printing it.")
 @_option_option
-def shader_command(language, target, method_name, n_text, version, fma, out_path,
+def shader_command(language, target, method_name, n_text, uniform, version, fma, out_path,
                    option_pairs) -> None:
     """Print METHOD as a function spec_lobe in a shader language, traced from its formula."""
     from .codegen import shader_source
@@ -833,6 +843,9 @@ def shader_command(language, target, method_name, n_text, version, fma, out_path
         if language is not None or version is not None or fma:
             raise ArgumentError("--target three writes JavaScript with GLSL ES 3.00 inside: "
                                 "give it without --lang, --version and --fma")
+        if uniform:
+            raise ArgumentError("--target three bakes the exponent into the lobe and the "
+                                "material's shininess: give --n N, not --uniform")
     elif language is None:
         raise ArgumentError("give --lang (c, glsl, hlsl, msl or wgsl) or --target three")
     try:
@@ -842,15 +855,20 @@ def shader_command(language, target, method_name, n_text, version, fma, out_path
         raise ArgumentError(str(error)) from None
     record = _method(method_name)
     options = parse_options(option_pairs)
-    n = parse_exponent(n_text)
-    check_method_arguments(record, n, options)
+    if uniform and n_text is not None:
+        raise ArgumentError("give either --n or --uniform, not both")
+    if not uniform and n_text is None:
+        raise ArgumentError("give --n N (the exponent to bake in) or --uniform")
+    n = None if uniform else parse_exponent(n_text)
+    if n is not None:
+        check_method_arguments(record, n, options)
     if out_path is not None:
         check_writable_file(out_path)
     if target is not None:
         code = three_patch(record.name, n, **options)
     else:
         code = shader_source(record.name, n, language=language, version=version, fma=fma,
-                             **options)
+                             uniform=uniform, **options)
     if out_path is None:
         click.echo(code, nl=not code.endswith("\n"))
         return

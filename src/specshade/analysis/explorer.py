@@ -79,7 +79,7 @@ def explorer_lobe(method: str, name: str = "spec_lobe", **options) -> dict:
     """
     from ..glsl import export_lobe
 
-    lobe = export_lobe(method, uniform=True, name=name, **options)
+    lobe = export_lobe(method, uniform=True, name=name, version="300 es", **options)
     textures = {
         sampler: {
             "width": int(array.shape[1]),
