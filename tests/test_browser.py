@@ -214,6 +214,12 @@ def test_bad_url_values_name_the_valid_choices_and_fall_back(page, explorer, que
     assert state["method"] in ("pow2-schlick", "lut")
 
 
+def test_method_names_in_the_url_ignore_case_and_separators(page, explorer):
+    state = open_explorer(page, explorer, "?method=Pow2_Schlick&n=32")
+    assert state["method"] == "pow2-schlick"
+    assert not page.page.locator("#message").is_visible()
+
+
 def test_the_controls_redraw_and_keep_the_url_in_step(page, explorer):
     open_explorer(page, explorer, "?method=exact&n=64&scene=teapot")
     before = explorer_frame(page)

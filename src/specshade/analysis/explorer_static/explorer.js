@@ -24,7 +24,11 @@
     const state = { method: d.method, n: d.n, scene: d.scene, view: d.view, scale: d.scale,
                     option: null };
     if (query.has("method")) {
-      state.method = choice(query.get("method"), DATA.method_names, "method") || d.method;
+      // Method names ignore case and separators, as specshade's registry does.
+      const key = (name) => name.toLowerCase().replace(/[^a-z0-9]/g, "");
+      const asked = query.get("method");
+      const found = DATA.method_names.find((name) => key(name) === key(asked));
+      state.method = choice(found || asked, DATA.method_names, "method") || d.method;
     }
     if (query.has("scene")) {
       state.scene = choice(query.get("scene"), DATA.scene_names, "scene") || d.scene;
