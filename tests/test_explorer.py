@@ -77,7 +77,7 @@ def test_the_readout_records_are_the_library_measurements(data):
 
 def test_the_frame_is_the_software_renderers(data):
     from specshade.gl.renderer import depth_range, world_to_clip
-    from specshade.render.pipeline import resolve_frame, scene_geometry
+    from specshade.render.frame import resolve_frame, scene_geometry
 
     scene = data["scenes"]["teapot"]
     frame = resolve_frame("teapot", (scene["width"], scene["height"]), "phong", "blinn")

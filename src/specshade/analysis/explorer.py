@@ -146,7 +146,7 @@ def method_data(method: str) -> dict:
 
 
 def _geometry(scene) -> dict:
-    from ..render.pipeline import scene_geometry
+    from ..render.frame import scene_geometry
 
     geometry = scene_geometry(scene)
     index_type = "<u2" if len(geometry.positions) < 65536 else "<u4"
@@ -186,7 +186,7 @@ def frame_data(scene_name: str) -> dict:
     lobe, no energy normalization).
     """
     from ..gl.renderer import MAX_LIGHTS, depth_range, world_to_clip
-    from ..render.pipeline import resolve_frame
+    from ..render.frame import resolve_frame
     from .report_extras import COMPARISON_SIZE, SCENE_SIZES
 
     size = SCENE_SIZES.get(scene_name, COMPARISON_SIZE)

@@ -82,7 +82,8 @@ import numpy as np
 from ..codegen.emit import language_for, texture_width, writer
 from ..codegen.emit import float32_literal, header_lines
 from ..codegen.evaluate import evaluate
-from ..codegen.trace import Graph, Node, rewrite, trace, trace_method, trace_runtime
+from ..codegen.rewrite import rewrite
+from ..codegen.trace import Graph, Node, trace, trace_method, trace_runtime
 from ..lobes import Prepared, canonical_name, get_method
 from ..lobes._forms import arccos_cephes
 from ..lobes.pow2_schlick import RUNTIME_SQUARINGS
@@ -349,7 +350,7 @@ def export_lobe(
     vector_name = None
     if one_minus_t == "cross":
         vector_name = f"{name}_nh"
-        q = language.qualifier
+        q = f"{precision} " if precision else ""
         parameters = f"{q}vec3 N, {q}vec3 H" + (f", {q}float n" if uniform else "")
         crossed = cross_form(graph)
         if crossed is None:
