@@ -185,6 +185,33 @@ def test_the_shader_error_measured_in_the_browser_agrees_with_the_library(
     assert measured["max_rel_error"] == pytest.approx(library, rel=0.1, abs=allowed)
 
 
+def test_every_method_and_option_value_compiles_and_measures_as_the_library(page, explorer):
+    """Every registered method with every option value the page offers, each at one of
+    n = 3, 64, 200 in turn: the shader compiles, and its error measured on the GPU is the
+    library's (float32 rounding aside). power-angle evaluates cos on the GPU, to which GLSL
+    ES 3.00 gives no precision requirement: SwiftShader's moves its error at n = 200 from
+    0.51 % to 0.78 %, so it is held to 0.5 % absolute instead."""
+    from specshade import method_names
+    from specshade.analysis.explorer import VARIANT_OPTIONS
+
+    open_explorer(page, explorer, "?scene=plot")
+    checked = 0
+    for name in method_names():
+        option, values = VARIANT_OPTIONS.get(name, (None, (None,)))
+        for value in values:
+            n = (3, 64, 200)[checked % 3]
+            checked += 1
+            query = f"?method={name}&n={n}&scene=plot" + (f"&{option}={value}" if option else "")
+            page.page.evaluate("(query) => specshadeExplorer.show(query)", query)
+            shader = page.page.evaluate("specshadeExplorer.measured.max_rel_error")
+            library = measure(name, n, **({option: value} if option else {}))["max_rel_error"]
+            allowed = 5e-3 if name == "power-angle" else 0.1 * library + 1e-4
+            assert abs(shader - library) <= allowed, (name, option, value, n, shader, library)
+    assert checked == sum(len(VARIANT_OPTIONS.get(m, (None, (None,)))[1])
+                          for m in method_names())
+    assert page.errors == [] and page.warnings == []
+
+
 def test_the_readouts_show_the_library_record_at_the_nearest_measured_n(page, explorer):
     open_explorer(page, explorer, "?method=pow2-schlick&n=70&scene=teapot&squarings=2")
     record = page.page.evaluate("specshadeExplorer.record")
