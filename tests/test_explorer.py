@@ -198,6 +198,7 @@ def test_the_command_writes_the_three_module(tmp_path):
      "without --lang"),
     (("--target", "three", "--fma", "--method", "schlick", "--n", "8"), "--fma"),
     (("--method", "schlick", "--n", "8"), "give --lang"),
+    (("--target", "three", "--method", "schlick", "--uniform"), "not --uniform"),
     (("--target", "three", "--method", "nope", "--n", "8"), "valid methods are"),
     (("--target", "three", "--method", "lut", "--n", "600"), "n = 600"),
     (("--target", "three", "--method", "schlick", "--n", "8", "--option", "k=2"),
