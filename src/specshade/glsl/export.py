@@ -83,7 +83,8 @@ from ..codegen.emit import language_for, texture_width, writer
 from ..codegen.emit import float32_literal, header_lines
 from ..codegen.evaluate import evaluate
 from ..codegen.rewrite import rewrite
-from ..codegen.trace import Graph, Node, trace, trace_method, trace_runtime
+from ..codegen.trace import Graph, Node, method_graph, trace
+from .._validation import validate_choice
 from ..lobes import Prepared, canonical_name, get_method
 from ..lobes._forms import arccos_cephes
 from ..lobes.pow2_schlick import RUNTIME_SQUARINGS
@@ -162,10 +163,7 @@ def glsl_float(value) -> str:
 
 
 def _check_choice(value, choices, what: str):
-    if value not in choices:
-        shown = ", ".join("None" if c is None else repr(c) for c in choices)
-        raise ValueError(f"{what} = {value!r} must be one of {shown}")
-    return value
+    return validate_choice(value, choices, what)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -216,14 +214,7 @@ def glsl_graph(method: str, n=None, *, uniform: bool = False, arccos: str = "pol
                **options) -> Graph:
     """The graph that :func:`export_lobe` prints for ``spec_lobe`` (before the cross form)."""
     _check_choice(arccos, ARCCOS_MODES, "arccos")
-    if uniform:
-        if n is not None:
-            raise ValueError("n is the shader's run-time argument when uniform=True: pass n=None")
-        graph = trace_runtime(method, **options)
-    else:
-        if n is None:
-            raise ValueError("n is required unless uniform=True")
-        graph = trace_method(method, n, **options)
+    graph = method_graph(method, n, uniform=uniform, **options)
     if arccos == "polynomial" and graph.count("arccos"):
         graph = polynomial_arccos(graph)
     return graph
