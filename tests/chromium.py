@@ -66,7 +66,13 @@ class Page:
     def _console(self, message):
         if message.type == "error":
             self.errors.append(message.text)
-        elif message.type == "warning":
+        elif message.type == "warning" and not (
+            message.text.startswith("[.WebGL-") and "GL Driver Message (OpenGL, Performance" in
+            message.text
+        ):
+            # Chromium's own performance notes ("GPU stall due to ReadPixels", when a busy
+            # machine has not finished the frame that the page reads back) are not the
+            # page's warnings; every other warning is.
             self.warnings.append(message.text)
 
     def close(self):
