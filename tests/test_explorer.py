@@ -193,7 +193,7 @@ def test_the_command_writes_the_three_module(tmp_path):
 
 
 @pytest.mark.parametrize("args, fragment", [
-    (("--target", "babylon", "--method", "schlick", "--n", "8"), "valid targets are: three"),
+    (("--target", "babylon", "--method", "schlick", "--n", "8"), "--target = 'babylon' must be one of 'three'"),
     (("--target", "three", "--lang", "glsl", "--method", "schlick", "--n", "8"),
      "without --lang"),
     (("--target", "three", "--fma", "--method", "schlick", "--n", "8"), "--fma"),

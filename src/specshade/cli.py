@@ -37,7 +37,7 @@ from rich.text import Text
 from . import _files
 from ._version import __version__
 from ._json import dumps
-from ._validation import validate_epicenter, validate_exponent
+from ._validation import validate_choice, validate_epicenter, validate_exponent
 from .lobes import LobeMethod, get_method, method_names
 
 PROG = "specshade"
@@ -846,9 +846,10 @@ def shader_command(language, target, method_name, n_text, uniform, version, fma,
     from .codegen.three import TARGETS, three_patch
 
     if target is not None:
-        if target.lower() not in TARGETS:
-            raise ArgumentError(f"unknown target {target!r}; valid targets are: "
-                                f"{', '.join(TARGETS)}")
+        try:
+            validate_choice(target, TARGETS, "--target", ignore_case=True)
+        except ValueError as error:
+            raise ArgumentError(str(error)) from None
         if language is not None or version is not None or fma:
             raise ArgumentError("--target three writes JavaScript with GLSL ES 3.00 inside: "
                                 "give it without --lang, --version and --fma")
