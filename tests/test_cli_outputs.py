@@ -71,12 +71,12 @@ def test_render_fails_leaving_no_file_and_no_folder(tmp_path, args, needle):
     ],
 )
 def test_render_checks_every_argument_before_loading_the_scene(tmp_path, monkeypatch, args):
-    import specshade.render.pipeline as pipeline
+    import specshade.render.frame as frame
 
     def load_scene(*_, **__):
         raise AssertionError("the scene was loaded before the arguments were checked")
 
-    monkeypatch.setattr(pipeline, "load_scene", load_scene)
+    monkeypatch.setattr(frame, "load_scene", load_scene)
     line = fails_leaving_nothing(tmp_path, "render", "--scene", "torus", *args,
                                  "--out", str(tmp_path / "x.png"))
     assert "scene was loaded" not in line
