@@ -29,10 +29,13 @@ from . import (
     lut,
     lyon1993,
     pow2_linear,
+    pow2_poly,
+    pow2_rational,
     pow2_schlick,
     power_angle,
     scaled_schlick,
     schlick1994,
+    spherical_gaussian,
     taylor,
 )
 
@@ -62,6 +65,9 @@ METHODS: dict[str, LobeMethod] = {
         scaled_schlick,
         pow2_schlick,
         pow2_linear,
+        pow2_poly,
+        pow2_rational,
+        spherical_gaussian,
     )
 }
 

@@ -1,0 +1,167 @@
+r"""Shipped fits of the lobe families for n = 1..1024, and fits on demand for the rest.
+
+``data/families.json`` holds, for every integer ``n`` in [1, 1024], the columns that
+:func:`specshade.best` needs for its two reference budgets:
+
+* ``pow2-poly`` under the relative criterion (epicenter 0.6) at four multiplications:
+  degree $d$ with $j = 4 - d$ squarings, $d = 1..4$;
+* ``pow2-poly`` under the absolute criterion at five multiplications: $j = 5 - d$,
+  $d = 1..4$, and the plain quartic ($d = 4$, $j = 0$);
+* ``spherical-gaussian`` under both criteria.
+
+That is 11 columns of 1024 fits, about 0.6 MB. Every other case (other ``n``, degrees,
+squarings, epicenters, ``pow2-rational``) is fitted on demand and cached. ``specshade
+tables --families`` regenerates the file through joblib, one column per task, so the same
+code runs on any joblib backend (a Dask cluster's included).
+
+Along a column the fit of ``n`` starts from that of ``n - 1`` (scaled coefficients vary
+slowly with ``n``); under the absolute criterion the relative fit of the same ``n`` and the
+linear start are tried too, and the best of all is kept.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from functools import lru_cache
+from importlib import resources
+from pathlib import Path
+
+from .._files import write_json
+from ..lobes._base import frozen_value
+from .families import (
+    CRITERIA,
+    SCALE_EPICENTER,
+    FamilyFit,
+    cut_point,
+    family_lobe,
+    fit_family,
+    fit_from_starts,
+    measure_lobe,
+)
+
+FAMILY_TABLE_FILE = "families.json"
+FAMILY_TABLE_N = tuple(range(1, 1025))
+STORED_DIGITS = 12
+
+
+def table_columns() -> list[tuple]:
+    """``(family, degrees, squarings, criterion)`` of every shipped column."""
+    columns = [("pow2-poly", (d,), 4 - d, "relative") for d in range(1, 5)]
+    columns += [("pow2-poly", (d,), 5 - d, "absolute") for d in range(1, 5)]
+    columns += [("pow2-poly", (4,), 0, "absolute")]
+    columns += [("spherical-gaussian", (), 0, criterion) for criterion in CRITERIA]
+    return columns
+
+
+def column_key(family: str, degrees: tuple, squarings: int, criterion: str) -> str:
+    """The column's name in the file, e.g. ``"pow2-poly/3/1/relative"``.
+
+    Examples
+    --------
+    >>> column_key("pow2-poly", (3,), 1, "relative")
+    'pow2-poly/3/1/relative'
+    """
+    return "/".join([family, "+".join(str(d) for d in degrees) or "-", str(squarings),
+                     criterion])
+
+
+def _rounded(value: float) -> float:
+    return float(f"{value:.{STORED_DIGITS}g}")
+
+
+def fit_column(column: tuple, n_values=FAMILY_TABLE_N) -> dict:
+    """One column: the coefficients, cut and error of each ``n`` of ``n_values``, each fit
+    started from the previous one (see the module notes). Coefficients are stored to
+    :data:`STORED_DIGITS` significant digits and the error is measured on them."""
+    family, degrees, squarings, criterion = column
+    coefficients, cuts, errors = [], [], []
+    previous, previous_relative = None, None
+    for n in n_values:
+        starts = (previous, previous_relative)
+        fit, previous, relative = fit_from_starts(
+            family, float(n), degrees, squarings, criterion, SCALE_EPICENTER, starts)
+        previous_relative = relative
+        stored = tuple(_rounded(c) for c in fit.coefficients)
+        cut = cut_point(family, degrees, stored, 1.0)
+        error = measure_lobe(
+            lambda t: family_lobe(family, degrees, squarings, stored, cut, 1.0 - t),
+            float(n), criterion, SCALE_EPICENTER)
+        coefficients.append(list(stored))
+        cuts.append(cut)
+        errors.append(error)
+    return {"coefficients": coefficients, "cut": cuts, "error": errors}
+
+
+def generate_family_tables(n_values=FAMILY_TABLE_N, n_jobs: int = -1, columns=None) -> dict:
+    """Fit every shipped column afresh, one joblib task per column (``n_jobs`` as in
+    :class:`joblib.Parallel`; wrap the call in ``joblib.parallel_backend("dask")`` to run
+    it on a Dask cluster)."""
+    from joblib import Parallel, delayed
+
+    columns = table_columns() if columns is None else list(columns)
+    results = Parallel(n_jobs=n_jobs)(
+        delayed(fit_column)(column, tuple(n_values)) for column in columns)
+    tables = {"epicenter": SCALE_EPICENTER, "n": [int(n) for n in n_values], "columns": {}}
+    for column, result in zip(columns, results):
+        tables["columns"][column_key(*column)] = result
+    return tables
+
+
+def family_table_path() -> Path:
+    """Where the shipped family tables live."""
+    return Path(str(resources.files("specshade.fitting") / "data" / FAMILY_TABLE_FILE))
+
+
+@lru_cache(maxsize=1)
+def _shipped():
+    path = family_table_path()
+    if not path.exists():
+        return frozen_value({"n": [], "columns": {}})
+    with path.open(encoding="utf-8") as handle:
+        return frozen_value(json.load(handle))
+
+
+@lru_cache(maxsize=1)
+def _rows():
+    return {int(n): row for row, n in enumerate(_shipped()["n"])}
+
+
+def write_family_tables(tables: dict, path: Path | None = None) -> Path:
+    """Write ``tables`` as compact JSON, atomically; the next lookup reads the new file."""
+    path = Path(path) if path is not None else family_table_path()
+    write_json(path, tables, indent=None, separators=(",", ":"))
+    _shipped.cache_clear()
+    _rows.cache_clear()
+    return path
+
+
+def tabulated(family, n, degrees, squarings, criterion, epicenter=SCALE_EPICENTER):
+    """The shipped :class:`FamilyFit` of this case, or ``None`` where the file lacks it."""
+    if criterion == "relative" and epicenter != SCALE_EPICENTER:
+        return None
+    if not float(n).is_integer():
+        return None
+    row = _rows().get(int(n))
+    column = _shipped()["columns"].get(column_key(family, tuple(degrees), squarings, criterion))
+    if row is None or column is None:
+        return None
+    coefficients = tuple(column["coefficients"][row])
+    return FamilyFit(family, float(n), tuple(degrees), squarings, criterion,
+                     SCALE_EPICENTER, coefficients, column["cut"][row], column["error"][row])
+
+
+def fitted_family(family: str, n, degrees=(), squarings: int = 0, criterion: str = "relative",
+                  epicenter: float = SCALE_EPICENTER) -> FamilyFit:
+    """The shipped fit where the tables cover the case, else :func:`fit_family` (cached).
+
+    Examples
+    --------
+    >>> fit = fitted_family("pow2-poly", 256, (3,), 1, "relative")
+    >>> fit.error < 5e-6, fit.cut > 1 - 0.6 ** (1 / 256)
+    (True, True)
+    """
+    entry = tabulated(family, n, degrees, squarings, criterion, epicenter)
+    if entry is not None and math.isfinite(entry.error):
+        return entry
+    return fit_family(family, n, degrees, squarings, criterion, epicenter)

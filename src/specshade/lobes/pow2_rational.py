@@ -1,0 +1,84 @@
+r"""A short rational function raised to a power of two: $(p(x)/q(x))^{2^j}$, $x = 1 - t$.
+
+$$f(t) = \left(\frac{1 + p_1 x + \dots}{1 + q_1 x + \dots}\right)^{2^j}$$
+
+with degrees (``numerator_degree``, ``denominator_degree``) one of (1, 1), (2, 1) and
+(1, 2), and the coefficients the minimax fit of ``criterion`` (as ``pow2-poly``). It
+generalizes Schlick's quotient: ``pow2-schlick``'s $t/(k - kt + t)$ is $(1 - x)/(1 + (k-1)x)$,
+the (1, 1) case with $p_1 = -1$ held fixed. Cost: both Horner chains
+(``numerator_degree + denominator_degree`` multiplications), one division, $j$ squarings.
+
+Defaults: (1, 1) and ``squarings=None``, which gives $j = 6 - p - q$: the paper's budget of
+six multiplications and one division. Nothing of this family is tabulated: every fit is made
+on demand (a fraction of a second) and cached.
+
+The denominator is held at or above $10^{-3}$ on all of $[0, 1]$ (no pole); the base is cut
+to 0 from its first zero or turning point on, so the lobe is monotone, at most 1 and exactly
+1 at the peak; bases under the squaring floor are flushed to 0, as in ``pow2-schlick``.
+
+Warnings
+--------
+Where a division costs as much as several multiplications (most GPUs: a reciprocal and a
+multiply), ``pow2-poly`` of one more degree reaches the same error for less; see
+``specshade best``.
+
+References
+----------
+Schlick (1994); the source paper's formula (4), reconstructed, which it generalizes.
+"""
+
+from __future__ import annotations
+
+from ._base import LobeMethod, Prepared
+from ._families import check_family_options, high_first, pow2_rational_form
+from ._forms import check_integer_option, squaring_floor
+
+DEGREES = ((1, 1), (2, 1), (1, 2))
+MAX_SQUARINGS = 10
+
+
+def _prepare(
+    n: float,
+    numerator_degree: int = 1,
+    denominator_degree: int = 1,
+    squarings: int | None = None,
+    criterion: str = "relative",
+    epicenter: float = 0.6,
+) -> Prepared:
+    from ..fitting.family_tables import fitted_family
+
+    p = check_integer_option("numerator_degree", numerator_degree, 1, 2)
+    q = check_integer_option("denominator_degree", denominator_degree, 1, 2)
+    if (p, q) not in DEGREES:
+        raise ValueError(
+            f"options numerator_degree = {p}, denominator_degree = {q}: the degrees must be "
+            "one of " + ", ".join(f"({a}, {b})" for a, b in DEGREES)
+        )
+    if squarings is None:
+        squarings = 6 - p - q
+    criterion, epicenter, squarings = check_family_options(
+        criterion, epicenter, squarings, 0, MAX_SQUARINGS)
+    fit = fitted_family("pow2-rational", n, (p, q), squarings, criterion, epicenter)
+    numerator, denominator = fit.coefficients[:p], fit.coefficients[p:]
+    return Prepared(
+        pow2_rational_form,
+        (high_first(numerator), high_first(denominator), fit.cut, squarings,
+         squaring_floor(squarings)),
+        {"numerator": list(numerator), "denominator": list(denominator), "cut": fit.cut,
+         "degrees": [p, q], "squarings": squarings, "criterion": criterion,
+         "error": fit.error},
+    )
+
+
+METHOD = LobeMethod(
+    name="pow2-rational",
+    formula=r"(p(x)/q(x))^{2^j},\ x = 1 - t,\ (\deg p, \deg q) \in \{(1,1), (2,1), (1,2)\}",
+    reference="specshade: Schlick's (1994) quotient generalized, minimax-fitted, raised by "
+    "squarings",
+    monotonic=True,
+    options={"numerator_degree": 1, "denominator_degree": 1, "squarings": None,
+             "criterion": "relative", "epicenter": 0.6},
+    prepare=_prepare,
+    description="(p(1-t)/q(1-t))^(2^j), p/q a fitted rational of degrees (1,1), (2,1), (1,2)",
+    free_parameter="coefficients",
+)

@@ -1,0 +1,64 @@
+r"""The spherical Gaussian: $2^{\lambda (t - 1)}$, one multiplication and one ``exp2``.
+
+$$f(t) = 2^{\lambda (t - 1)} = e^{-\lambda \ln 2\,(1 - t)},$$
+
+the form of Lagarde (2012) and of Unreal Engine's mobile ``PhongApprox``, which take
+$\lambda = n/\ln 2$ (the tangent of $\ln t^n$ at the peak, $-n(1 - t)$). Here $\lambda$ is
+the minimax fit of ``criterion`` (as ``pow2-poly``), or given as ``rate``. Cost: one
+multiplication, one addition and one ``exp2``, a transcendental that GPUs run in one
+special-function instruction; no division. The lobe decreases on all of $[0, 1]$, is
+exactly 1 at the peak and never 0 (at $t = 0$ it is $2^{-\lambda}$).
+
+It loses where transcendentals are dear: with none allowed it is not a candidate at all.
+At $n = 256$ it reaches 0.0087 % (relative) and 0.13/255 (absolute), better than
+``pow2-poly`` of degree 2 at four multiplications, for one multiplication and one ``exp2``.
+
+``rate`` must lie in $[10^{-6}, 10^{6}]$; shipped tables hold the fitted $\lambda$ for every
+integer $n \le 1024$ under both criteria (epicenter 0.6).
+
+References
+----------
+S. Lagarde, "Spherical Gaussian approximation for Blinn-Phong, Phong and Fresnel", 2012;
+B. Karis, "Physically Based Shading on Mobile", Unreal Engine blog, 2014.
+"""
+
+from __future__ import annotations
+
+from ._base import LobeMethod, Prepared
+from ._families import check_family_options, spherical_gaussian_form
+from ._forms import check_real_option
+
+RATE_RANGE = (1e-6, 1e6)
+
+
+def _prepare(
+    n: float,
+    rate: float | None = None,
+    criterion: str = "relative",
+    epicenter: float = 0.6,
+) -> Prepared:
+    from ..fitting.family_tables import fitted_family
+
+    criterion, epicenter, _ = check_family_options(criterion, epicenter, 0, 0, 0)
+    if rate is None:
+        fit = fitted_family("spherical-gaussian", n, (), 0, criterion, epicenter)
+        rate, error = fit.coefficients[0], fit.error
+    else:
+        rate, error = check_real_option("rate", rate, *RATE_RANGE), None
+    params = {"rate": rate, "criterion": criterion}
+    if error is not None:
+        params["error"] = error
+    return Prepared(spherical_gaussian_form, (rate,), params)
+
+
+METHOD = LobeMethod(
+    name="spherical-gaussian",
+    formula=r"2^{\lambda (t - 1)},\ \lambda = \lambda^*(n)",
+    reference="Lagarde (2012); Karis (2014), Unreal Engine's mobile PhongApprox; "
+    "lambda minimax-fitted (specshade)",
+    monotonic=True,
+    options={"rate": None, "criterion": "relative", "epicenter": 0.6},
+    prepare=_prepare,
+    description="exp2(lambda (t - 1)), lambda fitted: one multiplication, one exp2",
+    free_parameter="rate",
+)
