@@ -10,14 +10,17 @@ from __future__ import annotations
 from .analysis import inflection_point, operation_counts
 from .codegen import shader_source
 from .fitting import FitResult, fit
+from .fitting.best import BestResult, best
 from .lobes import METHODS, LobeMethod, canonical_name, get_method, method_names, specular
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "BestResult",
     "FitResult",
     "LobeMethod",
     "METHODS",
+    "best",
     "canonical_name",
     "fit",
     "inflection_point",

@@ -473,16 +473,27 @@ def errors_command(
 )
 @click.option(
     "--n-max",
-    type=click.IntRange(1, 256),
-    default=256,
-    show_default=True,
-    help="Fit only n = 1..N-MAX, for quick checks; needs --out below 256, since the shipped "
-    "file must cover n = 1..256.",
+    type=click.IntRange(1, 1024),
+    default=None,
+    help="Fit only n = 1..N-MAX, for quick checks; needs --out below the shipped range "
+    "(256; with --families, 1024).  [default: 256; with --families, 1024]",
 )
-def tables_command(out_path: Path | None, n_max: int) -> None:
+@click.option("--families", is_flag=True,
+              help="The tables of pow2-poly and spherical-gaussian (n = 1..1024) instead.")
+@click.option("--jobs", type=click.IntRange(-1, 1024), default=-1, show_default=True,
+              help="With --families: joblib workers (-1: one per core).")
+def tables_command(out_path: Path | None, n_max: int | None, families: bool, jobs: int) -> None:
     """Regenerate the shipped tables of fitted parameters (n = 1..256, epicenter 0.6)."""
     from .fitting.tables import generate_tables, table_path, write_tables
 
+    if families:
+        from .cli_best import family_tables
+
+        return family_tables(out_path, n_max, jobs)
+    n_max = 256 if n_max is None else n_max
+    if n_max > 256:
+        raise ArgumentError(f"--n-max {n_max}: the tables cover n = 1..256 (1024 with "
+                            "--families)")
     shipped = table_path()
     target = out_path if out_path is not None else shipped
     if n_max < 256 and target.absolute().resolve() == shipped.absolute().resolve():
@@ -966,6 +977,10 @@ def _bench_table(kernels: dict) -> Table:
     )
     return table
 
+
+from .cli_best import best_command  # noqa: E402  (a command of its own module)
+
+cli.add_command(best_command)
 
 # --------------------------------------------------------------------------- entry point
 
