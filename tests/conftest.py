@@ -26,6 +26,9 @@ settings.register_profile(
 settings.load_profile("specshade")
 
 METHODS = tuple(specshade.method_names())
+# The methods the GLSL exporter also prints with n as a run-time argument (uniform=True).
+RUNTIME_N_METHODS = tuple(
+    m for m in METHODS if m not in ("pow2-poly", "pow2-rational", "spherical-gaussian"))
 
 # The values every public function must survive, alone and in every combination.
 SPECIAL_VALUES = (-1.0, 0.0, 1.0, np.inf, -np.inf, np.nan)

@@ -42,7 +42,7 @@ from specshade.gl import evaluate_expression, evaluate_lobe, evaluate_lobe_vecto
 from specshade.glsl import export_lobe, glsl_arccos
 from specshade.lobes import prepare
 
-from conftest import METHODS, describe_failures, exponents_for
+from conftest import METHODS, RUNTIME_N_METHODS, describe_failures, exponents_for
 
 UNIT_ROUNDOFF = 2.0**-24
 FLUSHED = 8 * 2.0**-126
@@ -386,7 +386,7 @@ SPECIALS = np.array([np.nan, -np.nan, -np.inf, -1.0, -1e-30, -0.0, 0.0, 0.5, 1.0
 @pytest.mark.parametrize("method", METHODS)
 def test_special_values_as_numpy(method):
     # NaN and negative cosines give 0, above 1 the peak; -0.0 counts as 0 (it is >= 0).
-    for uniform in (False, True):
+    for uniform in (False, True) if method in RUNTIME_N_METHODS else (False,):
         lobe = export_lobe(method, None if uniform else 37.5, uniform=uniform)
         driver = evaluate_lobe(lobe, SPECIALS, n=37.5 if uniform else None)
         reference = specular(SPECIALS, 37.5, method, backend="numpy")
@@ -395,7 +395,7 @@ def test_special_values_as_numpy(method):
         np.testing.assert_allclose(driver, reference, rtol=1e-5, atol=1e-6)
 
 
-@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("method", RUNTIME_N_METHODS)
 def test_run_time_exponent_survives_bad_n(method):
     # n is clamped to the method's range (NaN to its low end): never a NaN, never pow(0, 0).
     lobe = export_lobe(method, uniform=True)

@@ -11,7 +11,7 @@ import pytest
 
 from specshade.glsl import export_lobe, glsl_float, glsl_function
 from specshade.glsl import fits
-from specshade.glsl.export import formula_arguments
+from specshade.glsl.export import FIXED_N_ONLY, formula_arguments
 from specshade.glsl.half import fp16_error_table, fp16_lobe, fp16_max_relative_error
 from specshade.lobes import prepare
 from specshade.lobes.taylor import taylor_coefficients
@@ -29,6 +29,10 @@ def literals(code: str) -> list[str]:
 @pytest.mark.parametrize("method", METHODS)
 @pytest.mark.parametrize("uniform", [False, True])
 def test_every_method_exports_a_self_contained_function(method, uniform):
+    if uniform and method in FIXED_N_ONLY:
+        with pytest.raises(ValueError, match="has no run-time-n form"):
+            export_lobe(method, uniform=True)
+        return
     lobe = export_lobe(method, None if uniform else 64, uniform=uniform, one_minus_t="cross")
     signature = "float spec_lobe(float t, float n)" if uniform else "float spec_lobe(float t)"
     assert signature in lobe.code

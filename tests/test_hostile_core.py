@@ -35,6 +35,8 @@ from specshade.glsl import export_lobe, glsl_function
 from specshade.lobes import _prepare_cached, prepare
 from specshade.lobes._forms import PARAMETER_MAX, PARAMETER_MIN
 
+from conftest import RUNTIME_N_METHODS
+
 HUGE = 10**400
 HUGER = 10**5000  # past Python's 4300-digit limit on int <-> str
 # Values no option range is written for: every one must be refused or give a valid lobe.
@@ -416,6 +418,8 @@ GLSL_ES_100_HEADER = "#version 100\nprecision highp float;\n"
 @pytest.mark.parametrize("method", [m for m in method_names() if m != "lut"])  # ES 3.00
 @pytest.mark.parametrize("uniform", [False, True])
 def test_glsl_compiles_as_glsl_es_100(tmp_path, method, uniform):
+    if uniform and method not in RUNTIME_N_METHODS:
+        pytest.skip("fitted per n: no run-time-n form (test_glsl_export checks the refusal)")
     code = glsl_function(method, None if uniform else 64, uniform=uniform)
     call = "spec_lobe(0.5, 64.0)" if uniform else "spec_lobe(0.5)"
     shader = tmp_path / "lobe.frag"
@@ -429,6 +433,8 @@ def test_glsl_compiles_as_glsl_es_100(tmp_path, method, uniform):
 @pytest.mark.parametrize("method", [m for m in method_names() if m != "lut"])
 @pytest.mark.parametrize("uniform", [False, True])
 def test_glsl_uses_no_integer_shifts(method, uniform):
+    if uniform and method not in RUNTIME_N_METHODS:
+        pytest.skip("fitted per n: no run-time-n form (test_glsl_export checks the refusal)")
     # GLSL ES 1.00 has no << or >>; lut's texelFetch needs ES 3.00 anyway.
     code = glsl_function(method, None if uniform else 64, uniform=uniform, one_minus_t="cross")
     body = "\n".join(line.split("//")[0] for line in code.splitlines())

@@ -26,7 +26,7 @@ SHAPE_EXPONENTS = (1.0, 37.5, 256.0)
 class TestRegistry:
     def test_every_method_is_listed_once(self):
         names = method_names()
-        assert len(names) == len(set(names)) == 11
+        assert len(names) == len(set(names)) == 14
         assert set(names) == {
             "exact",
             "taylor",
@@ -39,6 +39,9 @@ class TestRegistry:
             "scaled-schlick",
             "pow2-schlick",
             "pow2-linear",
+            "pow2-poly",
+            "pow2-rational",
+            "spherical-gaussian",
         }
         assert list(METHODS) == names
 
@@ -61,10 +64,15 @@ class TestRegistry:
         free = {name: get_method(name).free_parameter for name in method_names()}
         assert free["scaled-schlick"] == "a"
         assert free["pow2-schlick"] == free["pow2-linear"] == "k"
+        assert free["pow2-poly"] == free["pow2-rational"] == "coefficients"
+        assert free["spherical-gaussian"] == "rate"
         assert {name for name, p in free.items() if p} == {
             "scaled-schlick",
             "pow2-schlick",
             "pow2-linear",
+            "pow2-poly",
+            "pow2-rational",
+            "spherical-gaussian",
         }
 
     @pytest.mark.parametrize(

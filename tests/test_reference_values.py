@@ -492,6 +492,49 @@ def test_pow2_forms_are_exact_when_two_to_the_j_is_n():
             assert_matches(t, specular(t, n, method, squarings=j), t**n)
 
 
+@pytest.mark.parametrize("n", EXPONENTS)
+@pytest.mark.parametrize("degree", [1, 3])
+def test_pow2_poly(n, degree):
+    t = cosines(n)
+    params = prepare("pow2-poly", n, degree=degree).params
+    c, cut, j = params["coefficients"], params["cut"], params["squarings"]
+
+    def lobe(x):
+        s = 1 - x
+        if s >= cut:
+            return mp.mpf(0)
+        base = 1 + sum(mp.mpf(ck) * s ** (k + 1) for k, ck in enumerate(c))
+        # The flush under float32's squaring floor is below 1e-38 once squared: nothing here.
+        return clip_unit(max(base, 0) ** (2**j))
+
+    assert_matches(t, specular(t, n, "pow2-poly", degree=degree), reference(lobe, t),
+                   atol=1e-10)
+
+
+@pytest.mark.parametrize("n", [1.0, 37.5, 256.0])
+def test_pow2_rational(n):
+    t = cosines(n)
+    params = prepare("pow2-rational", n).params
+    (p,), (q,), cut, j = (params["numerator"], params["denominator"], params["cut"],
+                          params["squarings"])
+
+    def lobe(x):
+        s = 1 - x
+        if s >= cut:
+            return mp.mpf(0)
+        return clip_unit(max((1 + mp.mpf(p) * s) / (1 + mp.mpf(q) * s), 0) ** (2**j))
+
+    assert_matches(t, specular(t, n, "pow2-rational"), reference(lobe, t), atol=1e-10)
+
+
+@pytest.mark.parametrize("n", EXPONENTS)
+def test_spherical_gaussian(n):
+    t = cosines(n)
+    rate = prepare("spherical-gaussian", n).params["rate"]
+    assert_matches(t, specular(t, n, "spherical-gaussian"),
+                   reference(lambda x: mp.power(2, mp.mpf(rate) * (x - 1)), t))
+
+
 def test_every_method_has_a_reference_here():
     tested = {
         "exact",
@@ -505,6 +548,9 @@ def test_every_method_has_a_reference_here():
         "scaled-schlick",
         "pow2-schlick",
         "pow2-linear",
+        "pow2-poly",
+        "pow2-rational",
+        "spherical-gaussian",
     }
     from specshade import method_names
 

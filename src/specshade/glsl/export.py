@@ -110,6 +110,7 @@ from ..lobes.chebyshev import chebyshev_formula
 from ..lobes.exact import exact_formula
 from ..lobes.kuijk_blake1989 import kuijk_blake_formula
 from ..lobes.lut import N_HIGH as LUT_N_HIGH, lookup_table, lut_linear_formula, lut_nearest_formula
+from ..lobes._families import pow2_poly_form, pow2_rational_form, spherical_gaussian_form
 from ..lobes._forms import pow2_linear_form, pow2_schlick_form, schlick_quotient
 from ..lobes.power_angle import power_angle_formula
 from ..lobes.taylor import taylor_formula
@@ -145,7 +146,10 @@ ASIN_COEFFICIENTS = (4.2163199048e-2, 2.4181311049e-2, 4.5470025998e-2, 7.495300
                      1.6666752422e-1)
 
 _ANGLE_FORMULAS = (taylor_formula, kuijk_blake_formula, power_angle_formula)
-_ONE_MINUS_T_FORMULAS = (schlick_quotient, pow2_schlick_form, pow2_linear_form)
+_ONE_MINUS_T_FORMULAS = (schlick_quotient, pow2_schlick_form, pow2_linear_form,
+                         pow2_poly_form, pow2_rational_form)
+# Methods whose constants are fitted per n with no run-time-n form here.
+FIXED_N_ONLY = ("pow2-poly", "pow2-rational", "spherical-gaussian")
 _IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 
 
@@ -342,6 +346,18 @@ def _write_fixed_body(w: _Writer, prepared, one_minus_x: str, arccos: str, lut_a
         w.declare("y", f"max(alpha < {w.constant(a['a'])} ? near_piece : far_piece, 0.0)")
     elif formula in (lut_linear_formula, lut_nearest_formula):
         _write_lut_lookup(w, formula is lut_linear_formula, a["last"], "0", lut_access, "y")
+    elif formula in (pow2_poly_form, pow2_rational_form):
+        w.declare("s", one_minus_x)
+        if formula is pow2_poly_form:
+            base = w.horner("s", a["coefficients"])
+        else:
+            base = f"{w.horner('s', a['numerator'])} / {w.horner('s', a['denominator'])}"
+        w.declare("base", f"s < {w.constant(a['cut'])} ? {base} : 0.0",
+                  comment="0 from the base's first zero or turn on")
+        _write_flush(w, "y", "base", a["floor"], clamp_negative=False)
+        w.squarings("y", a["squarings"])
+    elif formula is spherical_gaussian_form:
+        w.declare("y", f"exp2({w.constant(a['rate'])} * (x - 1.0))")
     else:  # a new formula in the registry needs its GLSL here
         raise NotImplementedError(f"no GLSL for formula {formula.__name__}")
 
@@ -639,6 +655,9 @@ def export_lobe(
     if uniform:
         if n is not None:
             raise ValueError("n is the shader's run-time argument when uniform=True: pass n=None")
+        if method in FIXED_N_ONLY:
+            raise ValueError(f"method {method!r} has no run-time-n form: its constants are "
+                             "fitted for each n; export it for a fixed n")
         if method == "lut" and lut_storage == "array":
             raise ValueError("lut_storage='array' bakes one row: it needs a fixed n")
         full = _uniform_options(record, options)
