@@ -190,7 +190,59 @@ def _lut_nearest_bound(t, u, tau, row, last):
     return np.where(near_boundary, np.abs(row[above] - row[below]), 0.0)
 
 
+def _horner_value_and_error(x, x_error, u, coefficients_high_first):
+    """A Horner polynomial at ``x``, its rounding error (constants rounded too) and the
+    error carried from ``x``."""
+    c = np.array(coefficients_high_first)
+    d = len(c) - 1
+    value = np.polyval(c, x)
+    size = sum(abs(ck) * np.abs(x) ** (d - i) for i, ck in enumerate(c))
+    slope = np.abs(np.polyval(np.polyder(c), x)) if d else 0.0
+    return value, (2 * d + 2) * u * size + slope * x_error
+
+
+def _cut_and_flush(x, u, cut, base, base_error, squarings, floor):
+    """The families' base, 0 from ``cut`` on and flushed under ``floor``, then squared: where
+    rounding can move ``x`` across the cut or the base across the floor, the two paths may
+    differ by the whole powered value."""
+    live = np.where(x < cut, base, 0.0)
+    result = np.where(live < floor, 0.0, live) ** (2**squarings)
+    bound = _powered(live, base_error, squarings, u, result)
+    near_cut = np.abs(x - cut) <= 4 * u * (cut + x)
+    whole = (np.abs(base) + base_error) ** (2**squarings)
+    bound = np.where(near_cut, bound + whole, bound)
+    return np.where(_flushed(live, base_error, floor),
+                    bound + (floor + base_error) ** (2**squarings), bound)
+
+
+def _pow2_poly_bound(t, u, tau, coefficients, cut, squarings, floor):
+    x = 1.0 - t
+    x_error = u * x
+    base, base_error = _horner_value_and_error(x, x_error, u, coefficients)
+    return _cut_and_flush(x, u, cut, base, base_error, squarings, floor)
+
+
+def _pow2_rational_bound(t, u, tau, numerator, denominator, cut, squarings, floor):
+    x = 1.0 - t
+    x_error = u * x
+    p, p_error = _horner_value_and_error(x, x_error, u, numerator)
+    q, q_error = _horner_value_and_error(x, x_error, u, denominator)
+    r = p / q
+    r_error = (p_error + np.abs(r) * q_error) / np.abs(q) + u * np.abs(r)
+    return _cut_and_flush(x, u, cut, r, r_error, squarings, floor)
+
+
+def _spherical_gaussian_bound(t, u, tau, rate):
+    argument = rate * (t - 1.0)
+    argument_error = 3 * u * np.abs(argument)  # the constant, t - 1 and the product
+    y = np.exp2(argument)
+    return y * (math.log(2.0) * argument_error + tau)
+
+
 BOUNDS = {
+    "pow2_poly_form": _pow2_poly_bound,
+    "pow2_rational_form": _pow2_rational_bound,
+    "spherical_gaussian_form": _spherical_gaussian_bound,
     "exact_formula": _exact_bound,
     "taylor_formula": _taylor_bound,
     "chebyshev_formula": _chebyshev_bound,

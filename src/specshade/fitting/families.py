@@ -522,14 +522,15 @@ def _fit_cached(family, n, degrees, squarings, criterion, epicenter) -> FamilyFi
     return fit_from_starts(family, n, degrees, squarings, criterion, epicenter)[0]
 
 
-def fit_from_starts(family, n, degrees, squarings, criterion, epicenter, starts=()):
+def fit_from_starts(family, n, degrees, squarings, criterion, epicenter, starts=(),
+                    relative_start: bool = True):
     """``(FamilyFit, scaled coefficients, scaled relative coefficients)``: the best of the
     fits from the linear start and from each of ``starts`` (scaled coefficients of a
     neighbouring fit, as :func:`specshade.fitting.family_tables` chains them).
 
     Under the absolute criterion the cut makes the problem non-smooth, with local minima;
-    the relative fit (smooth, in the same scaled variable) is one more start, and the
-    best of all is kept.
+    the relative fit (smooth, in the same scaled variable) is one more start (unless
+    ``relative_start`` is false), and the best of all is kept.
     """
     problem = _Problem(family, degrees, squarings, n, criterion, epicenter)
     relative_a = None
@@ -537,7 +538,7 @@ def fit_from_starts(family, n, degrees, squarings, criterion, epicenter, starts=
     for start in starts:
         if start is not None:
             candidates.append(_solve(problem, start))
-    if criterion == "absolute":
+    if criterion == "absolute" and relative_start:
         relative = _Problem(family, degrees, squarings, n, "relative", SCALE_EPICENTER)
         relative_start = starts[1] if len(starts) > 1 else None
         relative_a = _solve(relative, relative_start)[0]

@@ -1,22 +1,23 @@
 r"""Shipped fits of the lobe families for n = 1..1024, and fits on demand for the rest.
 
-``data/families.json`` holds, for every integer ``n`` in [1, 1024], the columns that
-:func:`specshade.best` needs for its two reference budgets:
+``data/families.json`` holds, for every integer ``n`` in [1, 1024], the columns that win
+:func:`specshade.best`'s two reference budgets and ``pow2-poly``'s defaults:
 
 * ``pow2-poly`` under the relative criterion (epicenter 0.6) at four multiplications:
-  degree $d$ with $j = 4 - d$ squarings, $d = 1..4$;
-* ``pow2-poly`` under the absolute criterion at five multiplications: $j = 5 - d$,
-  $d = 1..4$, and the plain quartic ($d = 4$, $j = 0$);
+  degree 3 with one squaring, and the plain quartic (exact for $n \le 4$);
+* ``pow2-poly`` under the absolute criterion at five multiplications: degree 3 with two
+  squarings, degree 4 with one, and the plain quartic;
 * ``spherical-gaussian`` under both criteria.
 
-That is 11 columns of 1024 fits, about 0.6 MB. Every other case (other ``n``, degrees,
+That is 7 columns of 1024 fits, about 0.4 MB. Every other case (other ``n``, degrees,
 squarings, epicenters, ``pow2-rational``) is fitted on demand and cached. ``specshade
 tables --families`` regenerates the file through joblib, one column per task, so the same
 code runs on any joblib backend (a Dask cluster's included).
 
 Along a column the fit of ``n`` starts from that of ``n - 1`` (scaled coefficients vary
-slowly with ``n``); under the absolute criterion the relative fit of the same ``n`` and the
-linear start are tried too, and the best of all is kept.
+slowly with ``n``); under the absolute criterion, every 32nd ``n`` and wherever the error
+jumps by more than 2 % the relative fit and the linear start are tried too, and the best of
+all is kept.
 """
 
 from __future__ import annotations
@@ -43,12 +44,15 @@ from .families import (
 FAMILY_TABLE_FILE = "families.json"
 FAMILY_TABLE_N = tuple(range(1, 1025))
 STORED_DIGITS = 12
+# Under the absolute criterion, every this many n the chain is also restarted from the
+# relative fit (and wherever its error jumps by more than 2 %).
+RESTART_EVERY = 32
 
 
 def table_columns() -> list[tuple]:
     """``(family, degrees, squarings, criterion)`` of every shipped column."""
-    columns = [("pow2-poly", (d,), 4 - d, "relative") for d in range(1, 5)]
-    columns += [("pow2-poly", (d,), 5 - d, "absolute") for d in range(1, 5)]
+    columns = [("pow2-poly", (d, ), 4 - d, "relative") for d in (3, 4)]
+    columns += [("pow2-poly", (d,), 5 - d, "absolute") for d in (3, 4)]
     columns += [("pow2-poly", (4,), 0, "absolute")]
     columns += [("spherical-gaussian", (), 0, criterion) for criterion in CRITERIA]
     return columns
@@ -77,11 +81,16 @@ def fit_column(column: tuple, n_values=FAMILY_TABLE_N) -> dict:
     family, degrees, squarings, criterion = column
     coefficients, cuts, errors = [], [], []
     previous, previous_relative = None, None
-    for n in n_values:
-        starts = (previous, previous_relative)
-        fit, previous, relative = fit_from_starts(
-            family, float(n), degrees, squarings, criterion, SCALE_EPICENTER, starts)
-        previous_relative = relative
+    for index, n in enumerate(n_values):
+        args = (family, float(n), degrees, squarings, criterion, SCALE_EPICENTER)
+        fit, chained, relative = fit_from_starts(*args, (previous, previous_relative),
+                                                 relative_start=index % RESTART_EVERY == 0)
+        if criterion == "absolute" and index % RESTART_EVERY and errors and (
+                fit.error > 1.02 * errors[-1]):
+            # A jump: the chain may have slid into a worse local minimum; start afresh.
+            fit, chained, relative = fit_from_starts(*args, (chained,))
+        previous = chained
+        previous_relative = relative if relative is not None else previous_relative
         stored = tuple(_rounded(c) for c in fit.coefficients)
         cut = cut_point(family, degrees, stored, 1.0)
         error = measure_lobe(

@@ -16,10 +16,10 @@ epicenter, so the cut lies past it. One more comparison flushes bases so small t
 power would be below $2^{-126}$ to 0, as in ``pow2-schlick``.
 
 Defaults: ``degree=3`` and ``squarings=None``, which means $j = 4 - d$ under the relative
-criterion and $j = 5 - d$ under the absolute one: the budgets of the shipped tables (four
-multiplications, relative; five, absolute), where every integer $n \le 1024$ is read from
-``data/families.json``; anything else is fitted on demand (a fraction of a second) and
-cached. At $n = 256$: 0.00031 % (relative, $d = 3$, $j = 1$) and 0.11/255 (absolute,
+criterion and $j = 5 - d$ under the absolute one: four multiplications (relative) or five
+(absolute). For degrees 3 and 4 at these budgets (and the plain quartic) every integer
+$n \le 1024$ is read from ``data/families.json``; anything else is fitted on demand (a
+fraction of a second) and cached. At $n = 256$: 0.00031 % (relative, $d = 3$, $j = 1$) and 0.11/255 (absolute,
 $d = 3$, $j = 2$).
 
 Warnings

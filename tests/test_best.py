@@ -1,0 +1,150 @@
+"""``specshade.best``: the most accurate formula within a budget, and its two targets.
+
+The targets are checked against an independent search: a Nelder-Mead minimax of
+$b(x)^{2^j}$ over every degree and number of squarings within the budget, started from the
+Taylor series of $(1 - x)^{n/2^j}$, with its own grid-based cut. It shares nothing with the
+fitter or the tables but the formula's shape.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy import optimize
+
+import specshade
+from specshade import best, operation_counts, specular
+
+RELATIVE_TARGET = 0.0005 / 100  # 0.0005 %, at four multiplications
+ABSOLUTE_TARGET = 0.5 / 255  # 8-bit lossless, at five multiplications
+
+
+def grid_cut_lobe(coefficients, squarings, x):
+    """(1 + sum c_k x^k)^(2^j), 0 from the first grid point where the base is not positive
+    or rises (x ascending)."""
+    base = np.polynomial.polynomial.polyval(x, np.concatenate([[1.0], coefficients]))
+    bad = (base <= 0.0) | (np.diff(base, append=-np.inf) > 0.0)
+    if bad.any():
+        base = base.copy()
+        base[np.argmax(bad):] = 0.0
+    return base ** (2**squarings)
+
+
+def independent_search(n: float, degree: int, squarings: int, criterion: str) -> float:
+    width = 1.0 - 0.6 ** (1.0 / n)
+    if criterion == "relative":
+        x = width * np.linspace(0.0, 1.0, 1500)
+    else:
+        x = np.unique(np.concatenate([np.linspace(0.0, 1.0, 1500),
+                                      (1.0 - 1e-7 ** (1.0 / n)) * np.linspace(0, 1, 3000) ** 2]))
+    y = (1.0 - x) ** n
+    alpha, term, start = n / 2**squarings, 1.0, []
+    for k in range(1, degree + 1):
+        term *= -(alpha - k + 1) / k
+        start.append(term * width**k)  # in the scaled variable x / width
+
+    def worst(scaled):
+        f = grid_cut_lobe(np.asarray(scaled) / width ** np.arange(1, degree + 1), squarings, x)
+        return np.max(np.abs(f / y - 1.0)) if criterion == "relative" else np.max(np.abs(f - y))
+
+    result = optimize.minimize(worst, start, method="Nelder-Mead",
+                               options={"xatol": 1e-13, "fatol": 1e-16, "maxiter": 3000,
+                                        "adaptive": True})
+    return float(result.fun)
+
+
+def best_of_search(n: float, multiplications: int, criterion: str) -> float:
+    return min(independent_search(n, min(4, multiplications - j), j, criterion)
+               for j in range(0, multiplications))
+
+
+def claimed_error_checks_out(result) -> None:
+    """The chosen formula, evaluated here from its parameters, has the error best states."""
+    n = result.n
+    t = np.concatenate([1.0 - (1.0 - 0.6 ** (1.0 / n)) * np.linspace(0, 1, 20001),
+                        np.linspace(0.0, 1.0, 20001)])
+    f = specular(t, n, result.method, backend="numpy", **result.options)
+    epicenter = t >= 0.6 ** (1.0 / n)
+    relative = np.max(np.abs(f[epicenter] / t[epicenter] ** n - 1.0))
+    absolute = np.max(np.abs(f - t**n))
+    assert relative <= result.max_relative_error * (1 + 1e-9) + 1e-15
+    assert absolute <= result.max_absolute_error * (1 + 1e-9) + 1e-15
+    assert relative >= result.max_relative_error * 0.99 - 1e-15
+
+
+@pytest.mark.parametrize("n", [1, 5, 333, 1024])
+def test_four_multiplications_reach_the_relative_target(n):
+    result = best(n, max_multiplications=4)
+    counts = result.operation_counts
+    assert counts["multiplications"] <= 4 and counts["divisions"] == 0
+    assert counts["transcendentals"] == 0
+    search = best_of_search(float(n), 4, "relative")
+    assert search <= RELATIVE_TARGET  # the target is reachable, found independently
+    assert result.max_relative_error <= search * (1 + 1e-3) + 1e-12
+    assert result.max_relative_error <= RELATIVE_TARGET
+    claimed_error_checks_out(result)
+
+
+@pytest.mark.parametrize("n", [2, 64, 1000])
+def test_five_multiplications_are_eight_bit_lossless(n):
+    result = best(n, max_multiplications=5, criterion="absolute")
+    assert result.operation_counts["multiplications"] <= 5
+    assert result.operation_counts["divisions"] == 0
+    search = best_of_search(float(n), 5, "absolute")
+    assert search <= ABSOLUTE_TARGET
+    assert result.max_absolute_error <= search * (1 + 2e-3) + 1e-12
+    assert result.max_absolute_error <= ABSOLUTE_TARGET
+    claimed_error_checks_out(result)
+
+
+def test_result_reproduces_through_the_public_functions():
+    result = best(100, max_multiplications=3, criterion="absolute")
+    t = np.linspace(0.0, 1.0, 1001)
+    np.testing.assert_array_equal(
+        specular(t, 100, method=result.method, **result.options),
+        specular(t, 100, result.method, **result.options))
+    counts = operation_counts(result.method, 100, **result.options)
+    assert {k: v for k, v in result.operation_counts.items() if k != "fmas"} == counts
+    assert result.params == specshade.fit(result.method, 100, **{
+        k: v for k, v in result.options.items() if k != "epicenter"}).params
+    assert result.considered[0]["error"] == result.error
+    assert [c["error"] for c in result.considered] == sorted(c["error"]
+                                                              for c in result.considered)
+    data = result.to_dict()
+    assert data["method"] == result.method and data["operation_counts"]["fmas"] >= 0
+
+
+def test_division_and_transcendental_widen_the_choice():
+    no_division = best(64, max_multiplications=6)
+    division = best(64, max_multiplications=6, max_divisions=1)
+    assert division.error <= no_division.error
+    exact = best(64, max_multiplications=0, max_transcendentals=1)
+    assert exact.method == "exact" and exact.max_relative_error == 0.0
+    gaussian = best(64, max_multiplications=1, max_transcendentals=1)
+    assert gaussian.method in ("exact", "spherical-gaussian")
+
+
+def test_fmas_count_the_horner_steps():
+    result = best(256, max_multiplications=4)
+    assert result.method == "pow2-poly"
+    # Each Horner step y * x + c is one fma; 1 - t and the squarings are not.
+    assert result.operation_counts["fmas"] == result.options["degree"]
+
+
+@pytest.mark.parametrize(("arguments", "words"), [
+    ({"max_multiplications": 0}, "no lobe formula fits max_multiplications = 0"),
+    ({"max_multiplications": -1}, r"max_multiplications = -1 must be an integer in \[0, 64\]"),
+    ({"max_multiplications": 2.5}, "max_multiplications = 2.5 must be an integer"),
+    ({"max_multiplications": True}, "max_multiplications = True must be an integer"),
+    ({"max_multiplications": 4, "max_divisions": None}, "max_divisions = None"),
+    ({"max_multiplications": 4, "criterion": "mean"}, "criterion = 'mean' must be one of"),
+    ({"max_multiplications": 4, "epicenter": 0.0}, "epicenter = 0.0 is outside"),
+])
+def test_bad_budgets_are_refused(arguments, words):
+    with pytest.raises(ValueError, match=words):
+        best(64, **arguments)
+
+
+def test_bad_exponent_is_refused():
+    with pytest.raises(ValueError, match="outside the supported range"):
+        best(0.5, max_multiplications=4)
