@@ -52,27 +52,22 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
+from .languages import (  # noqa: F401 - the languages are part of this module's interface
+    DEFAULT_VERSIONS,
+    FUNCTION_NAME,
+    LANGUAGE_ALIASES,
+    LANGUAGES,
+    TEXTURE_WIDTH,
+    VERSIONS,
+    Language,
+    float32_literal,
+    language_for,
+    texture_width,
+)
 from .ranges import bounds as value_bounds
 from .trace import Graph, Node
 
 __all__ = ["DEFAULT_VERSIONS", "LANGUAGES", "VERSIONS", "emit", "language_for"]
-
-LANGUAGES = ("c", "glsl", "hlsl", "metal", "wgsl")
-# Other names people use for the same languages.
-LANGUAGE_ALIASES = {"msl": "metal", "c99": "c", "c++": "c", "cpp": "c"}
-VERSIONS = {
-    "c": ("c99",),
-    "glsl": ("100", "300 es", "330", "450"),
-    "hlsl": ("5_0", "6_0"),
-    "metal": (None,),
-    "wgsl": (None,),
-}
-DEFAULT_VERSIONS = {"c": "c99", "glsl": "330", "hlsl": "6_0", "metal": None, "wgsl": None}
-FUNCTION_NAME = "spec_lobe"
-TABLE_NAME = "spec_lobe_table"
-VALUES_PER_LINE = 6
 
 _SYMBOLS = {"add": "+", "subtract": "-", "multiply": "*", "divide": "/"}
 # Operations written as a function call (where the language has the function).
@@ -81,268 +76,9 @@ _CALLS = ("arccos", "cos", "sin", "arctan", "sqrt", "exp", "exp2", "log", "log2"
 # Operations whose text names an operand twice: that operand gets a variable.
 # The branches of a select get one too, for readability.
 _NAMED_OPERANDS = {"fmax": (0, 1), "fmin": (0, 1), "maximum": (0, 1), "minimum": (0, 1),
-                   "power": (0,), "square": (0,), "clip": (0,), "select": (2, 3)}
+                   "power": (0,), "square": (0,), "clip": (0,), "select": (2, 3),
+                   "gather": (1,)}
 
-
-def float32_literal(value) -> str:
-    """``value`` rounded to float32, as ``%.9g`` with a point or an exponent: a literal that
-    reads back as the same float32 in every language here (each adds its own suffix).
-
-    Examples
-    --------
-    >>> float32_literal(64), float32_literal(0.1), float32_literal(-2.5e-7)
-    ('64.0', '0.100000001', '-2.49999999e-07')
-    """
-    with np.errstate(over="ignore", invalid="ignore"):
-        single = np.float32(value)
-    if not np.isfinite(single):
-        raise ValueError(f"constant {float(value)!r} is not a finite float32: it cannot be written")
-    text = "%.9g" % float(single)
-    if not any(c in text for c in ".e"):
-        text += ".0"
-    return text
-
-
-class Language:
-    """How one target language writes each piece (subclasses override what differs)."""
-
-    name = ""
-    suffix = ""
-    functions = {
-        "arccos": "acos", "cos": "cos", "sin": "sin", "arctan": "atan", "sqrt": "sqrt",
-        "exp": "exp", "exp2": "exp2", "log": "log", "log2": "log2", "power": "pow",
-        "floor": "floor", "rint": "roundEven", "fma": "fma", "maximum": "max",
-        "minimum": "min", "clip": "clamp",
-    }
-    # Whether maximum and minimum are written as numpy's selects rather than max()/min()
-    exact_extrema = False
-
-    def __init__(self, version):
-        self.version = version
-
-    # -- pieces ------------------------------------------------------------------------------
-
-    def literal(self, value) -> str:
-        return float32_literal(value) + self.suffix
-
-    def function(self, op: str) -> str:
-        return self.functions[op]
-
-    def call(self, op: str, *arguments: str) -> str:
-        return f"{self.function(op)}({', '.join(arguments)})"
-
-    def select(self, condition: str, if_true: str, if_false: str) -> str:
-        return f"{condition} ? {if_true} : {if_false}"
-
-    def to_int(self, expression: str) -> str:
-        return f"int({expression})"
-
-    def declare(self, name: str, expression: str) -> str:
-        return f"float {name} = {expression};"
-
-    def table(self, name: str, values: list[str]) -> str:
-        raise NotImplementedError
-
-    def comment(self, line: str) -> str:
-        return f"// {line}".rstrip()
-
-    def signature(self) -> str:
-        return f"float {FUNCTION_NAME}(float t)"
-
-    def notes(self) -> list[str]:
-        return []
-
-    def check(self, graph: Graph) -> None:
-        """Refuse what this language or version cannot write."""
-
-    def wrap(self, header: list[str], tables: list[str], function: str) -> str:
-        parts = ["\n".join(header)]
-        if tables:
-            parts.append("\n".join(tables))
-        parts.append(function)
-        return "\n\n".join(parts) + "\n"
-
-
-def _values_block(values: list[str], indent: str = "    ") -> str:
-    lines = [
-        indent + ", ".join(values[i:i + VALUES_PER_LINE])
-        for i in range(0, len(values), VALUES_PER_LINE)
-    ]
-    return ",\n".join(lines)
-
-
-def _c_cast(expression: str) -> str:
-    return f"(int){expression}" if expression.isidentifier() else f"(int)({expression})"
-
-
-class C(Language):
-    name = "c"
-    suffix = "f"
-    functions = {
-        "arccos": "acosf", "cos": "cosf", "sin": "sinf", "arctan": "atanf", "sqrt": "sqrtf",
-        "exp": "expf", "exp2": "exp2f", "log": "logf", "log2": "log2f", "power": "powf",
-        "floor": "floorf", "rint": "rintf", "fma": "fmaf",
-    }
-    exact_extrema = True
-
-    def declare(self, name, expression):
-        return f"const float {name} = {expression};"
-
-    def to_int(self, expression):
-        return _c_cast(expression)
-
-    def table(self, name, values):
-        return f"static const float {name}[{len(values)}] = {{\n{_values_block(values)}\n}};"
-
-    def signature(self):
-        return f"static inline float {FUNCTION_NAME}(float t)"
-
-    def notes(self):
-        return ["C99 and C++: compile with -ffp-contract=off and without -ffast-math, so that",
-                "a * b + c is not fused and NaN is not assumed away."]
-
-    def wrap(self, header, tables, function):
-        body = "\n\n".join(tables + [function])
-        return (
-            "\n".join(header) + "\n#include <math.h>\n\n#ifdef __cplusplus\nextern \"C\" {\n"
-            f"#endif\n\n{body}\n\n#ifdef __cplusplus\n}}\n#endif\n"
-        )
-
-
-class GLSL(Language):
-    name = "glsl"
-
-    @property
-    def precise(self) -> bool:
-        return self.version == "450"
-
-    def declare(self, name, expression):
-        qualifier = "precise " if self.precise else ""
-        return f"{qualifier}float {name} = {expression};"
-
-    def table(self, name, values):
-        size = len(values)
-        return f"const float {name}[{size}] = float[{size}](\n{_values_block(values)}\n);"
-
-    def check(self, graph):
-        version = self.version
-        if version == "100" and graph.tables():
-            raise ValueError(
-                "GLSL ES 1.00 (version '100') cannot index a constant array with a value "
-                "computed at run time, so this method's table cannot be written for it; use "
-                "version '300 es' (WebGL 2) or later"
-            )
-        if version == "100" and graph.count("rint"):
-            raise ValueError("rint (roundEven) needs GLSL ES 3.00 or GLSL 1.30: not version '100'")
-        if version != "450" and graph.count("fma"):
-            raise ValueError(
-                f"fma=True needs fma(), GLSL 4.00 or later: use version '450', not {version!r}"
-            )
-
-    def notes(self):
-        if self.version == "100":
-            return ["GLSL ES 1.00 (WebGL 1); declare 'precision highp float;' for float32."]
-        if self.version == "300 es":
-            return ["GLSL ES 3.00 (WebGL 2); declare 'precision highp float;' for float32."]
-        if self.version == "330":
-            return ["GLSL 3.30 core."]
-        return ["GLSL 4.50; 'precise': the values are neither fused nor reordered."]
-
-
-class HLSL(Language):
-    name = "hlsl"
-    suffix = "f"
-    functions = dict(Language.functions, rint="round", fma="mad")
-
-    def declare(self, name, expression):
-        return f"precise float {name} = {expression};"
-
-    def to_int(self, expression):
-        return _c_cast(expression)
-
-    def table(self, name, values):
-        return f"static const float {name}[{len(values)}] = {{\n{_values_block(values)}\n}};"
-
-    def notes(self):
-        model = self.version.replace("_", ".")
-        lines = [f"HLSL, shader model {model} (the same text serves 5.0 and 6.x); 'precise':",
-                 "the values are neither fused nor reordered."]
-        return lines
-
-
-class Metal(Language):
-    name = "metal"
-    suffix = "f"
-    functions = {
-        op: f"metal::{name}" for op, name in dict(Language.functions, rint="rint").items()
-    }
-
-    def declare(self, name, expression):
-        return f"const float {name} = {expression};"
-
-    def table(self, name, values):
-        return f"constant float {name}[{len(values)}] = {{\n{_values_block(values)}\n}};"
-
-    def signature(self):
-        return f"inline float {FUNCTION_NAME}(float t)"
-
-    def notes(self):
-        return ["Metal Shading Language: compile with fast math off (mathMode = .safe), which",
-                "may otherwise fuse operations and assume that t is never NaN."]
-
-
-class WGSL(Language):
-    name = "wgsl"
-    functions = dict(Language.functions, rint="round")
-
-    def select(self, condition, if_true, if_false):
-        return f"select({if_false}, {if_true}, {condition})"
-
-    def to_int(self, expression):
-        return f"i32({expression})"
-
-    def declare(self, name, expression):
-        return f"let {name}: f32 = {expression};"
-
-    def table(self, name, values):
-        size = len(values)
-        return f"const {name} = array<f32, {size}>(\n{_values_block(values)}\n);"
-
-    def signature(self):
-        return f"fn {FUNCTION_NAME}(t: f32) -> f32"
-
-    def notes(self):
-        return ["WGSL lets an implementation assume no NaN: where it does, NaN t need not give 0."]
-
-
-_LANGUAGE_CLASSES = {"c": C, "glsl": GLSL, "hlsl": HLSL, "metal": Metal, "wgsl": WGSL}
-
-
-def language_for(language: str, version=None) -> Language:
-    """The :class:`Language` for a name of :data:`LANGUAGES` (or an alias of
-    :data:`LANGUAGE_ALIASES`; case is ignored) and one of its versions."""
-    if isinstance(language, str):
-        language = language.strip().lower()
-        language = LANGUAGE_ALIASES.get(language, language)
-    if not isinstance(language, str) or language not in LANGUAGES:
-        raise ValueError(
-            f"unknown language {language!r}; valid languages are: {', '.join(LANGUAGES)} "
-            f"(aliases: {', '.join(f'{a} = {b}' for a, b in LANGUAGE_ALIASES.items())})"
-        )
-    valid = VERSIONS[language]
-    if version is None:
-        version = DEFAULT_VERSIONS[language]
-    if version not in valid:
-        if valid == (None,):
-            raise ValueError(
-                f"language {language!r} has no versions: pass version=None, not {version!r}"
-            )
-        shown = ", ".join(repr(v) for v in valid)
-        raise ValueError(
-            f"version {version!r} is not one of language {language!r}'s; valid versions are: "
-            f"{shown}"
-        )
-    return _LANGUAGE_CLASSES[language](version)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -382,10 +118,11 @@ class _Writer:
         self.bounds = value_bounds(graph)
         _check_bounds(graph, self.bounds)
         language.check(graph)
-        self.names: dict = {graph.input: "t"}
+        self.names: dict = {node: node.value for node in graph.inputs}
         self.table_names: dict = {}
+        base = language.table_name
         for number, table in enumerate(graph.tables()):
-            self.table_names[table] = TABLE_NAME if number == 0 else f"{TABLE_NAME}_{number + 1}"
+            self.table_names[table] = base if number == 0 else f"{base}_{number + 1}"
         self._plan()
 
     def _plan(self) -> None:
@@ -404,7 +141,13 @@ class _Writer:
                 operand = node.inputs[position]
                 if operand.op not in ("input", "constant", "table"):
                     named.add(operand)
-        for special, name in ((graph.clamped, "x"), (graph.result, "y")):
+        specials = [(graph.clamped, "x"), (graph.result, "y")]
+        for node in graph.nodes:  # the run-time exponent, clamped to the method's range
+            if node.op == "fmin" and node.inputs[0].op == "fmax" and (
+                node.inputs[0].inputs[0].op == "input" and node.inputs[0].inputs[0].value == "n"
+            ):
+                specials.append((node, "exponent"))
+        for special, name in specials:
             if special.op not in ("input", "constant") and special not in self.names:
                 named.add(special)
                 self.names[special] = name
@@ -490,7 +233,7 @@ class _Writer:
         if op == "gather":
             table, index = node.inputs
             position = language.to_int(self.operand(index, bare=True))
-            return f"{self.table_names[table]}[{position}]", False
+            return language.read(self.table_names[table], position, table.value.size), False
         if op == "clip":
             y, low, high = args
             if language.exact_extrema:
@@ -512,12 +255,19 @@ class _Writer:
             written.append(self.language.table(name, values))
         return written
 
-    def function(self) -> str:
+    def function(self, signature: str | None = None, prologue=()) -> str:
+        """The function; ``signature`` and ``prologue`` (statements that declare the
+        inputs) replace the plain ``float f(float t[, float n])``."""
         language = self.language
-        lines = [language.signature(), "{"]
+        if signature is None:
+            signature = language.signature([node.value for node in self.graph.inputs])
+        lines = [signature, "{"]
+        lines += ["    " + line for line in prologue]
         for node in self.order:
             lines.append("    " + self.statement(node))
-        result, _ = self.expression(self.graph.output)
+        output = self.graph.output
+        result = self.names[output] if output in self.order or output.op == "input" else (
+            self.expression(output)[0])
         lines.append(f"    return {result};")
         lines.append("}")
         return "\n".join(lines)
@@ -537,6 +287,8 @@ def header_lines(graph: Graph, language: Language) -> list[str]:
     """The comment above the function: what it is, its parameters, how it treats ``t``."""
     lines = []
     n = "" if graph.n is None else f", n = {graph.n:g}"
+    if graph.runtime:
+        n = ", run-time n"
     title = f"specshade {graph.method or 'lobe'}{n}"
     lines.append(f"{title}: {graph.formula}" if graph.formula else title)
     params = {k: v for k, v in graph.params.items() if k != "coefficients"}
@@ -544,6 +296,9 @@ def header_lines(graph: Graph, language: Language) -> list[str]:
         lines.append(", ".join(f"{k} = {_format_value(v)}" for k, v in params.items()))
     lines.append("float32 operations in the order of specshade.specular(..., backend='numpy').")
     lines.append("t = N.H: negative or NaN gives 0, above 1 counts as 1; the result is in [0, 1].")
+    if graph.runtime:
+        lines.append("n is clamped to the method's range (NaN to its lower end).")
+        lines += list(graph.notes)
     if graph.count("fma"):
         lines.append("fma=True: each a * b + c whose product has no other use is fused.")
     lines += language.notes()
@@ -561,4 +316,11 @@ def emit(graph: Graph, language: Language) -> str:
     """
     writer = _Writer(graph, language)
     return language.wrap(header_lines(graph, language), writer.tables(), writer.function())
+
+
+def writer(graph: Graph, language: Language) -> "_Writer":
+    """The checked writer of ``graph`` in ``language``: ``.tables()`` gives the table
+    declarations and ``.function(signature, prologue)`` the function, for callers that
+    assemble their own file (:mod:`specshade.glsl.export`)."""
+    return _Writer(graph, language)
 

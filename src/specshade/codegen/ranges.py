@@ -129,9 +129,9 @@ def _node_bounds(node: Node, operands: list, is_input: bool) -> Bounds:
         return Bounds(-a.high, -a.low, a.nan)
     if op == "square":
         (a,) = operands
-        ends = [_round(a.low * a.low), _round(a.high * a.high)]
-        low = 0.0 if a.low <= 0.0 <= a.high else min(ends)
-        return Bounds(low, max(ends), a.nan)
+        squares = [_round(a.low * a.low), _round(a.high * a.high)]
+        low = 0.0 if a.low <= 0.0 <= a.high else min(squares)
+        return Bounds(low, max(squares), a.nan)
     if op == "reciprocal":
         (a,) = operands
         return _node_bounds(Node("divide"), [Bounds(1.0, 1.0), a], False)
@@ -148,9 +148,30 @@ def _node_bounds(node: Node, operands: list, is_input: bool) -> Bounds:
         return Bounds(low, high, a.nan or b.nan)
     if op in ("floor", "rint"):
         (a,) = operands
-        function = math.floor if op == "floor" else round
-        ends = [float(function(v)) if math.isfinite(v) else v for v in (a.low, a.high)]
-        return Bounds(ends[0], ends[1], a.nan)
+        rounding = math.floor if op == "floor" else round
+        rounded = [float(rounding(v)) if math.isfinite(v) else v for v in (a.low, a.high)]
+        return Bounds(rounded[0], rounded[1], a.nan)
+    if op in _FUNCTIONS:
+        return _function_bounds(op, operands)
+    if op == "select":
+        _, _, if_true, if_false = operands
+        return Bounds(min(if_true.low, if_false.low), max(if_true.high, if_false.high),
+                      if_true.nan or if_false.nan)
+    if op == "gather":
+        table, _ = operands
+        return table
+    if op == "clip":
+        y, low, high = operands
+        return Bounds(min(max(y.low, low.low), high.high), min(max(y.high, low.low), high.high),
+                      y.nan)
+    raise ValueError(f"no bounds for operation {op!r}")
+
+
+_FUNCTIONS = ("sqrt", "arccos", "cos", "sin", "arctan", "exp", "exp2", "log", "log2", "power")
+
+
+def _function_bounds(op: str, operands: list) -> Bounds:
+    """The bounds of a square root, a transcendental function or a power."""
     if op == "sqrt":
         (a,) = operands
         low = _round(math.sqrt(max(a.low, 0.0))) if math.isfinite(a.low) else (
@@ -194,22 +215,12 @@ def _node_bounds(node: Node, operands: list, is_input: bool) -> Bounds:
             low, high = _widened(min(ends), max(ends))
             return Bounds(max(low, 0.0), high, False)
         return Bounds(-math.inf, math.inf, True)
-    if op == "select":
-        _, _, if_true, if_false = operands
-        return Bounds(min(if_true.low, if_false.low), max(if_true.high, if_false.high),
-                      if_true.nan or if_false.nan)
-    if op == "gather":
-        table, _ = operands
-        return table
-    if op == "clip":
-        y, low, high = operands
-        return Bounds(min(max(y.low, low.low), high.high), min(max(y.high, low.low), high.high),
-                      y.nan)
     raise ValueError(f"no bounds for operation {op!r}")
 
 
 def bounds(graph: Graph) -> dict:
-    """``{node: Bounds}`` for every node of ``graph`` (``t`` itself: any float32, or NaN).
+    """``{node: Bounds}`` for every node of ``graph`` (each input, ``t`` and a run-time ``n``:
+    any float32, or NaN).
 
     Examples
     --------
@@ -222,5 +233,5 @@ def bounds(graph: Graph) -> dict:
     found: dict = {}
     for node in graph.nodes:
         operands = [found[operand] for operand in node.inputs]
-        found[node] = _node_bounds(node, operands, node is graph.input)
+        found[node] = _node_bounds(node, operands, node.op == "input")
     return found

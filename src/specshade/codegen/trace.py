@@ -56,9 +56,10 @@ __all__ = [
     "OPERATIONS",
     "TraceError",
     "Traced",
-    "fuse_multiply_add",
+
     "trace",
     "trace_method",
+    "trace_runtime",
 ]
 
 # The ufuncs of specshade._ops.UFUNC_KINDS a graph can hold, by numpy's name. float_power
@@ -75,7 +76,8 @@ assert set(UNARY_UFUNCS + BINARY_UFUNCS) <= set(UFUNC_KINDS)
 TRANSCENDENTAL = ("arccos", "cos", "sin", "arctan", "exp", "exp2", "log", "log2", "power")
 
 # Every operation a node may have: the ufuncs above, and
-#   input     the cosine t as the caller passes it (before the clamp)
+#   input     an argument of the function as the caller passes it (``Node.value`` is its
+#             name: "t", the cosine, before the clamp; "n", a run-time exponent)
 #   constant  a float32 value (``Node.value``)
 #   table     a read-only 1-D float32 array (``Node.value``)
 #   select    inputs (a, b, if_true, if_false): if_true where ``a <cmp> b`` (``Node.value``)
@@ -102,8 +104,9 @@ class TraceError(ValueError):
 class Node:
     """One value of the graph: an operation and its operands (compared by identity).
 
-    ``value`` is the float32 number of a ``constant``, the array of a ``table`` and the
-    comparison (one of :data:`COMPARISONS`) of a ``select``; ``None`` otherwise.
+    ``value`` is the float32 number of a ``constant``, the array of a ``table``, the
+    comparison (one of :data:`COMPARISONS`) of a ``select`` and the name of an ``input``;
+    ``None`` otherwise.
     """
 
     op: str
@@ -115,6 +118,8 @@ class Node:
             return f"Node(constant {float(self.value)!r})"
         if self.op == "table":
             return f"Node(table of {self.value.size})"
+        if self.op == "input":
+            return f"Node(input {self.value})"
         return f"Node({self.op}, {len(self.inputs)} operands)"
 
 
@@ -136,8 +141,14 @@ class Graph:
     output
         The lobe as :func:`specshade.specular` returns it.
     method, n, params, formula
-        What was traced: the method's name, the exponent, its public parameters and the
-        formula in the method's notation (empty for a bare :class:`Prepared`).
+        What was traced: the method's name, the exponent (``None`` where it is a run-time
+        input), its public parameters and the formula in the method's notation (empty for a
+        bare :class:`Prepared`).
+    inputs
+        The function's arguments in order: ``(input,)``, or ``(input, n)`` for a run-time
+        exponent (an ``input`` node named ``"n"``).
+    notes
+        Lines on how the constants follow a run-time ``n`` and what that costs.
     """
 
     nodes: tuple
@@ -149,6 +160,17 @@ class Graph:
     n: float | None = None
     params: dict = field(default_factory=dict)
     formula: str = ""
+    inputs: tuple = ()
+    notes: tuple = ()
+
+    def __post_init__(self):
+        if not self.inputs:
+            object.__setattr__(self, "inputs", (self.input,))
+
+    @property
+    def runtime(self) -> bool:
+        """Whether the exponent is a run-time input."""
+        return any(node.value == "n" for node in self.inputs)
 
     def uses(self) -> dict:
         """How many times each node is an operand (a node used twice counts twice)."""
@@ -338,7 +360,7 @@ class Traced:
     __lt__ = __le__ = __gt__ = __ge__ = _refuse_comparison
     # Identity comparison would silently compare nodes; refuse equality as well.
     __eq__ = __ne__ = _refuse_comparison
-    __hash__ = None
+    __hash__ = None  # type: ignore[assignment]  # unhashable, as a value that refuses ==
 
     def __bool__(self):
         raise TraceError(
@@ -430,11 +452,18 @@ def trace(prepared, *, method: str = "", n: float | None = None, params=None,
         message names it and how to write it instead.
     """
     recorder = _Recorder()
-    t = Traced(recorder.add("input"), recorder)
+    t = Traced(recorder.add("input", value="t"), recorder)
     clamped = clamp_cosine(t)
     if not isinstance(clamped, Traced):  # pragma: no cover - clamp_cosine is numpy ufuncs
         raise TraceError("the clamp of t did not record")
     result = prepared.formula(clamped, *prepared.args)
+    return _finish(recorder, (t,), clamped, result, method=method, n=n,
+                   params=dict(params or prepared.params), formula=formula)
+
+
+def _finish(recorder: "_Recorder", inputs: tuple, clamped: Traced, result, **fields) -> Graph:
+    """The graph of ``result`` with the output guard of :func:`specshade.specular`."""
+    t = inputs[0]
     if not isinstance(result, Traced):
         # A formula that does not depend on t: numpy broadcasts the constant.
         value = np.float32(result)
@@ -449,10 +478,8 @@ def trace(prepared, *, method: str = "", n: float | None = None, params=None,
         clamped=clamped.node,
         result=result.node,
         output=output.node,
-        method=method,
-        n=n,
-        params=dict(params or prepared.params),
-        formula=formula,
+        inputs=tuple(value.node for value in inputs),
+        **fields,
     )
 
 
@@ -466,71 +493,38 @@ def trace_method(method: str, n, **options) -> Graph:
                  formula=record.formula)
 
 
-# ---------------------------------------------------------------------------------------------
-# Fused multiply-adds, only where asked.
+def trace_runtime(method: str, **options) -> Graph:
+    r"""The graph of ``method`` with the exponent a run-time input ``n``.
 
+    The method record's :class:`~specshade.lobes.RuntimeForm` computes the per-``n``
+    constants from ``n``, which is first clamped to the method's range (NaN to its lower
+    end): ``min(max(n, low), high)``, written as ``fmin(fmax(n, low), high)``.
 
-def fuse_multiply_add(graph: Graph) -> Graph:
-    """A copy of ``graph`` with each ``a * b + c`` (and ``a * b - c``, ``c - a * b``) whose
-    product has no other use turned into one ``fma`` node: rounded once instead of twice.
-
-    Where both operands of an addition are such products, the left one is fused.
+    Raises
+    ------
+    ValueError
+        For an unknown method or option, an option that depends on ``n``, or a method
+        without a run-time form.
 
     Examples
     --------
-    >>> from specshade.lobes import prepare
-    >>> fused = fuse_multiply_add(trace(prepare("chebyshev", 64)))
-    >>> fused.count("fma"), fused.count("multiply")
-    (7, 0)
+    >>> graph = trace_runtime("schlick")
+    >>> [node.value for node in graph.inputs], graph.n is None
+    (['t', 'n'], True)
     """
-    uses = graph.uses()
+    from ..lobes import _frozen_options, get_method
+
+    record = get_method(method)
+    if record.runtime is None:
+        raise ValueError(f"method {record.name!r} has no form with a run-time n")
+    _frozen_options(record, options)  # names and value types, as for a fixed n
+    form = record.runtime(**options)
     recorder = _Recorder()
-    copies: dict = {}
-
-    def copy(node: Node) -> Node:
-        return copies[node]
-
-    def negated(node: Node) -> Node:
-        if node.op == "constant":
-            return recorder.constant(-node.value)
-        return recorder.add("negative", (node,))
-
-    def fusable(node: Node) -> bool:
-        return node.op == "multiply" and uses[node] == 1 and node is not graph.output
-
-    for node in graph.nodes:
-        if node.op == "constant":
-            copies[node] = recorder.constant(node.value)
-            continue
-        if node.op == "table":
-            copies[node] = recorder.table(node.value)
-            continue
-        fused = None
-        if node.op in ("add", "subtract") and len(node.inputs) == 2:
-            left, right = node.inputs
-            if fusable(left) and left is not right:
-                a, b = (copy(operand) for operand in left.inputs)
-                c = copy(right) if node.op == "add" else negated(copy(right))
-                fused = recorder.add("fma", (a, b, c))
-            elif fusable(right):
-                a, b = (copy(operand) for operand in right.inputs)
-                if node.op == "subtract":
-                    a = negated(a)
-                fused = recorder.add("fma", (a, b, copy(left)))
-        if fused is None:
-            fused = recorder.add(node.op, tuple(copy(operand) for operand in node.inputs),
-                                 node.value)
-        copies[node] = fused
-    output = copies[graph.output]
-    kept = _ancestors(output)
-    return Graph(
-        nodes=tuple(node for node in recorder.nodes if node in kept),
-        input=copies[graph.input],
-        clamped=copies[graph.clamped],
-        result=copies[graph.result],
-        output=output,
-        method=graph.method,
-        n=graph.n,
-        params=dict(graph.params),
-        formula=graph.formula,
-    )
+    t = Traced(recorder.add("input", value="t"), recorder)
+    n = Traced(recorder.add("input", value="n"), recorder)
+    clamped = clamp_cosine(t)
+    low, high = record.n_range
+    exponent = np.fmin(np.fmax(n, float(low)), float(high))
+    result = form.formula(clamped, *form.arguments(exponent))
+    return _finish(recorder, (t, n), clamped, result, method=record.name, n=None,
+                   params=dict(form.params), formula=record.formula, notes=form.notes)
