@@ -52,6 +52,24 @@ def frontier(n: float, criterion: str = "relative", max_multiplications: int = 6
     within ``m`` multiplications, ``m = 1..max_multiplications``; plus ``spherical-gaussian``
     (one multiplication and one ``exp2``) as its own row.
 
+    Parameters
+    ----------
+    n
+        The exponent, in [1, 1024].
+    criterion
+        ``"relative"`` or ``"absolute"``.
+    max_multiplications
+        The largest budget of the rows.
+
+    Returns
+    -------
+    list of dict
+
+    Raises
+    ------
+    ValueError
+        For an invalid ``n`` or criterion.
+
     Examples
     --------
     >>> rows = frontier(16.0, "relative", 2)

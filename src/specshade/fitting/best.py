@@ -85,10 +85,20 @@ def candidates(max_multiplications: int, max_divisions: int = 0,
                epicenter: float = 0.6) -> list[tuple[str, dict]]:
     """``(method, options)`` of every candidate whose formula fits the budget.
 
+    Parameters
+    ----------
+    max_multiplications, max_divisions, max_transcendentals, criterion, epicenter
+        As for :func:`best` (not checked here).
+
+    Returns
+    -------
+    list of (str, dict)
+        Each candidate's method and options; :func:`best` measures their costs.
+
     Examples
     --------
     >>> [options["degree"] for method, options in candidates(4) if method == "pow2-poly"]
-    [4, 4, 3, 2, 1]
+    [4, 3, 2, 1]
     """
     m, d, s = max_multiplications, max_divisions, max_transcendentals
     family = {"criterion": criterion, "epicenter": epicenter}

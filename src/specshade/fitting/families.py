@@ -143,6 +143,18 @@ def cut_point(family: str, degrees: tuple, coefficients, high: float = 1.0) -> f
     ``coefficients`` as in :class:`FamilyFit` (in $x$). From there on the lobe is 0, so it
     never rises as $t$ falls.
 
+    Parameters
+    ----------
+    family, degrees, coefficients
+        As in :class:`FamilyFit`.
+    high
+        The largest $x$ looked at.
+
+    Returns
+    -------
+    float
+        The cut in $x$, or 2.0.
+
     Examples
     --------
     >>> cut_point("pow2-poly", (1,), (-4.0,))  # 1 - 4x is 0 at x = 1/4
@@ -574,6 +586,27 @@ def measure_lobe(lobe, n, criterion: str = "relative", epicenter: float = 0.6) -
     ``"relative"``: $\max |f/t^n - 1|$ on $t \in [y_e^{1/n}, 1]$; ``"absolute"``:
     $\max |f - t^n|$ on $[0, 1]$. The largest values of a dense grid are refined by a
     bounded scalar search between their neighbours.
+
+    Parameters
+    ----------
+    lobe
+        A function of a float64 array of cosines in [0, 1].
+    n
+        The exponent, in [1, 1024].
+    criterion
+        ``"relative"`` or ``"absolute"``.
+    epicenter
+        The epicenter's lower bound (``"relative"`` only).
+
+    Returns
+    -------
+    float
+        The largest error (``inf`` where the lobe is not finite).
+
+    Raises
+    ------
+    ValueError
+        For an invalid ``n`` or criterion.
 
     Examples
     --------

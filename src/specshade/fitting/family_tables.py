@@ -164,6 +164,20 @@ def fitted_family(family: str, n, degrees=(), squarings: int = 0, criterion: str
                   epicenter: float = SCALE_EPICENTER) -> FamilyFit:
     """The shipped fit where the tables cover the case, else :func:`fit_family` (cached).
 
+    Parameters
+    ----------
+    family, n, degrees, squarings, criterion, epicenter
+        As for :func:`specshade.fitting.families.fit_family`.
+
+    Returns
+    -------
+    FamilyFit
+
+    Raises
+    ------
+    ValueError
+        As :func:`~specshade.fitting.families.fit_family`, for a case the tables lack.
+
     Examples
     --------
     >>> fit = fitted_family("pow2-poly", 256, (3,), 1, "relative")
