@@ -119,7 +119,7 @@ def test_operation_counts_are_the_budgets():
     ("pow2-poly", {"degree": 2.5}, r"degree = 2.5 must be an integer in \[1, 4\]"),
     ("pow2-poly", {"squarings": 11}, r"squarings = 11 is outside \[0, 10\]"),
     ("pow2-poly", {"squarings": True}, r"squarings = True must be an integer"),
-    ("pow2-poly", {"criterion": "max"}, r"criterion = 'max' must be one of: relative, abs"),
+    ("pow2-poly", {"criterion": "max"}, r"criterion = 'max' must be one of 'relative', 'absolute'"),
     ("pow2-poly", {"epicenter": 1.0}, r"epicenter = 1.0 is outside"),
     ("pow2-rational", {"numerator_degree": 2, "denominator_degree": 2},
      r"must be one of \(1, 1\), \(2, 1\), \(1, 2\)"),
@@ -136,7 +136,7 @@ def test_bad_options_are_refused_by_name(method, options, words):
 
 
 def test_fit_family_refuses_bad_arguments():
-    with pytest.raises(ValueError, match="family 'cubic' must be one of"):
+    with pytest.raises(ValueError, match="family = 'cubic' must be one of 'pow2-poly'"):
         fit_family("cubic", 8)
     with pytest.raises(ValueError, match="degree"):
         fit_family("pow2-poly", 8, (5,))

@@ -46,7 +46,7 @@ from functools import lru_cache
 import numpy as np
 from scipy import optimize
 
-from .._validation import validate_epicenter, validate_exponent
+from .._validation import validate_choice, validate_epicenter, validate_exponent
 from ..lobes._families import CRITERIA
 from ..lobes._families import check_criterion_option as check_criterion
 
@@ -516,7 +516,7 @@ def fit_family(family: str, n, degrees=(), squarings: int = 0, criterion: str = 
     0.0051
     """
     if family not in FAMILIES:
-        raise ValueError(f"family {family!r} must be one of: {', '.join(FAMILIES)}")
+        validate_choice(family, FAMILIES, "family")
     n = validate_exponent(n)
     degrees = check_degrees(family, degrees)
     if isinstance(squarings, bool) or not isinstance(squarings, (int, np.integer)) or not (

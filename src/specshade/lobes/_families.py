@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._ops import jitable, literal, where_less
-from .._validation import validate_epicenter
+from .._validation import validate_choice, validate_epicenter
 from ._forms import check_integer_option, horner, square_repeatedly
 
 CRITERIA = ("relative", "absolute")
@@ -47,11 +47,7 @@ def spherical_gaussian_form(t, rate):
 
 def check_criterion_option(criterion) -> str:
     """``criterion`` if it is ``"relative"`` or ``"absolute"``, else a ``ValueError``."""
-    if not isinstance(criterion, str) or criterion not in CRITERIA:
-        raise ValueError(
-            f"option criterion = {criterion!r} must be one of: {', '.join(CRITERIA)}"
-        )
-    return criterion
+    return validate_choice(criterion, CRITERIA, "option criterion")
 
 
 def check_family_options(criterion, epicenter, squarings, low: int, high: int):
