@@ -10,8 +10,10 @@ special-function instruction; no division. The lobe decreases on all of $[0, 1]$
 exactly 1 at the peak and never 0 (at $t = 0$ it is $2^{-\lambda}$).
 
 It loses where transcendentals are dear: with none allowed it is not a candidate at all.
-At $n = 256$ it reaches 0.0087 % (relative) and 0.13/255 (absolute), better than
-``pow2-poly`` of degree 2 at four multiplications, for one multiplication and one ``exp2``.
+At $n = 256$ it reaches 0.0087 % (relative; ``pow2-poly`` has 0.0051 % at four
+multiplications) and 0.13/255 (absolute; ``pow2-poly`` has 0.86/255 at four and 0.11/255
+at five), for one multiplication and one ``exp2``. It is poor at small $n$: 2.2 % and
+37/255 at $n = 1$.
 
 ``rate`` must lie in $[10^{-6}, 10^{6}]$; shipped tables hold the fitted $\lambda$ for every
 integer $n \le 1024$ under both criteria (epicenter 0.6).
