@@ -158,6 +158,9 @@ class Bounded:
                 v = np.power(a.value, exponent)
                 base = np.maximum(a.value, 0.0) + a.error
                 e = exponent * base ** (exponent - 1.0) * a.error + r.power(a.value, exponent, v)
+            elif ufunc is np.exp2:
+                v = np.exp2(a.value)
+                e = math.log(2.0) * v * a.error + r.exp2(a.value, v)
             elif ufunc is np.floor:
                 v = np.floor(a.value)
                 # Either integer where the argument is within its error of one: the linear
@@ -234,6 +237,9 @@ class NumpyRules:
     def power(self, x, n, v):
         return self._library * np.abs(v)
 
+    def exp2(self, x, v):
+        return self._library * np.abs(v)
+
 
 class GLRules:
     """GLSL's precision requirements, and the driver's measured error where there are none."""
@@ -250,6 +256,10 @@ class GLRules:
 
     def cos(self, v):
         return self._cos_error + UNIT_ROUNDOFF * np.abs(v)
+
+    def exp2(self, x, v):
+        # GLSL 4.60, 4.7.1: exp2 within (3 + 2 |x|) ulp.
+        return (3 + 2 * np.abs(x)) * 2 * UNIT_ROUNDOFF * np.abs(v)
 
     def power(self, x, n, v):
         with np.errstate(divide="ignore", invalid="ignore"):
