@@ -37,7 +37,7 @@ from rich.text import Text
 from . import _files
 from ._version import __version__
 from ._json import dumps
-from ._validation import validate_epicenter, validate_exponent
+from ._validation import validate_choice, validate_epicenter, validate_exponent
 from .lobes import LobeMethod, get_method, method_names
 
 PROG = "specshade"
@@ -834,8 +834,11 @@ def glsl_command(method_name, n_text, uniform, precision, one_minus_t, arccos, v
 
 
 @cli.command("shader")
-@click.option("--lang", "language", required=True, metavar="L",
+@click.option("--lang", "language", default=None, metavar="L",
               help="c, glsl, hlsl, msl (metal) or wgsl.")
+@click.option("--target", "target", default=None, metavar="T",
+              help="three: an onBeforeCompile patch of three.js's MeshPhongMaterial "
+                   "(JavaScript), instead of --lang.")
 @click.option("--method", "method_name", required=True, metavar="M", help="A method name.")
 @click.option("--n", "n_text", default=None, metavar="N",
               help="The exponent to bake in (not with --uniform).")
@@ -847,15 +850,33 @@ def glsl_command(method_name, n_text, uniform, precision, one_minus_t, arccos, v
 @click.option("--out", "out_path", type=click.Path(dir_okay=False, path_type=Path),
               default=None, help="Write the code here instead of printing it.")
 @_option_option
-def shader_command(language, method_name, n_text, uniform, version, fma, out_path,
+def shader_command(language, target, method_name, n_text, uniform, version, fma, out_path,
                    option_pairs) -> None:
     """Print METHOD as a function spec_lobe in a shader language, traced from its formula."""
     from .codegen import shader_source
+    from .codegen.three import TARGETS, three_patch
 
-    record, n, options = shader_arguments(language, version, method_name, n_text, uniform,
-                                          option_pairs, out_path)
-    code = shader_source(record.name, n, language=language, version=version, fma=fma,
-                         uniform=uniform, **options)
+    if target is not None:
+        try:
+            validate_choice(target, TARGETS, "--target", ignore_case=True)
+        except ValueError as error:
+            raise ArgumentError(str(error)) from None
+        if language is not None or version is not None or fma:
+            raise ArgumentError("--target three writes JavaScript with GLSL ES 3.00 inside: "
+                                "give it without --lang, --version and --fma")
+        if uniform:
+            raise ArgumentError("--target three bakes the exponent into the lobe and the "
+                                "material's shininess: give --n N, not --uniform")
+        record, n, options = shader_arguments("glsl", "300 es", method_name, n_text, uniform,
+                                              option_pairs, out_path)
+        code = three_patch(record.name, n, **options)
+    else:
+        if language is None:
+            raise ArgumentError("give --lang (c, glsl, hlsl, msl or wgsl) or --target three")
+        record, n, options = shader_arguments(language, version, method_name, n_text, uniform,
+                                              option_pairs, out_path)
+        code = shader_source(record.name, n, language=language, version=version, fma=fma,
+                             uniform=uniform, **options)
     if out_path is None:
         click.echo(code, nl=not code.endswith("\n"))
         return
