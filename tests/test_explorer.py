@@ -10,6 +10,7 @@ import re
 import numpy as np
 import pytest
 
+import specshade
 from specshade import method_names
 from specshade.analysis.explorer import (
     EXPLORER_N,
@@ -126,9 +127,11 @@ def test_the_page_inlines_everything_and_escapes_script_ends(data, tmp_path):
         "schlick", "pow2-schlick", "lut"]
 
 
-def test_the_default_page_offers_every_registered_method(tmp_path):
+def test_the_default_page_offers_every_registered_method_with_a_runtime_n(tmp_path):
     page = explorer_html()
-    assert embedded(page)["method_names"] == method_names()
+    expected = [m for m in method_names() if specshade.get_method(m).runtime is not None]
+    assert embedded(page)["method_names"] == expected
+    assert {"schlick", "pow2-schlick", "lut", "chebyshev"} <= set(expected)
 
 
 def test_explorer_lobe_refuses_bad_methods_and_options():
@@ -150,8 +153,8 @@ def test_the_report_links_the_explorer(tmp_path, monkeypatch):
     index = report.write_report(tmp_path / "out")
     page = index.read_text(encoding="utf-8")
     assert 'href="explorer.html"' in page
-    assert embedded((index.parent / "explorer.html").read_text())["method_names"] == \
-        method_names()
+    assert embedded((index.parent / "explorer.html").read_text())["method_names"] == [
+        m for m in method_names() if specshade.get_method(m).runtime is not None]
 
 
 # --------------------------------------------------------------------------- three.js

@@ -97,7 +97,7 @@ def test_claims_table_has_every_claim_with_the_json_verdicts(report):
 def test_every_referenced_file_exists(report):
     out = report["out"]
     images = report["parser"].images
-    assert sorted(images) == sorted(spec.filename for spec in FIGURES)
+    assert sorted(images) == sorted([spec.filename for spec in FIGURES] + ["beyond_paper.png"])
     for name in images:
         assert (out / name).stat().st_size > 5000, name
     for link in report["parser"].links:
@@ -153,3 +153,14 @@ def test_a_file_as_parent_is_refused_clearly(tmp_path):
     existing.write_text("keep me")
     with pytest.raises(OSError, match="a-file"):
         write_report(existing / "report")
+
+
+def test_beyond_the_paper_section_states_the_shipped_fits(report):
+    assert "Beyond the paper: fitted families" in report["page"]
+    rows = json.loads((report["out"] / "beyond_paper.json").read_text(encoding="utf-8"))
+    assert sorted({row["n"] for row in rows}) == [16, 64, 256, 1024]
+    for row in rows:
+        target = 5e-6 if row["criterion"] == "relative" else 0.5 / 255
+        assert row["degree"] + row["squarings"] <= row["multiplications"]
+        assert 0.0 <= row["error"] <= target
+        assert row["spherical_gaussian_error"] > 0.0

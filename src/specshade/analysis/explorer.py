@@ -2,7 +2,8 @@ r"""The lobe explorer: one self-contained WebGL 2 page, ``explorer.html``, in th
 
 :func:`write_explorer` writes the page. Opened from disk (``file://``, no network), it draws
 the built-in ``teapot``, the ``spheres`` row, or a ``plot`` of the lobe against $t$, with any
-method of :func:`specshade.method_names`, any $n$ in the method's range, and, where the method
+method of :func:`specshade.method_names` that has a run-time ``n``
+(:func:`runtime_method_names`), any $n$ in the method's range, and, where the method
 has one, its squarings, degree, terms or ``k``; it shows the approximation, the exact lobe, or
 a heat map of their difference (in 8-bit sRGB steps, scale chosen on the page).
 
@@ -345,11 +346,17 @@ def shader_parts() -> dict:
 # ------------------------------------------------------------------------------- the page
 
 
+def runtime_method_names() -> list[str]:
+    """The registered methods with a run-time-``n`` form, which the page needs (the fitted
+    families ``pow2-poly``, ``pow2-rational`` and ``spherical-gaussian`` have none)."""
+    return [name for name in method_names() if get_method(name).runtime is not None]
+
+
 def explorer_data(methods=None, scenes=("teapot", "spheres")) -> dict:
     """Everything the page embeds: methods, the exact lobe, scenes, shaders."""
     from .. import __version__
 
-    names = list(method_names() if methods is None else methods)
+    names = list(runtime_method_names() if methods is None else methods)
     return {
         "version": __version__,
         "methods": {name: method_data(name) for name in names},

@@ -146,3 +146,83 @@ def target_sweep(n_values=range(1, 1025)) -> dict:
                              "float32": worst32[0], "float32_n": worst32[1], "wins": wins,
                              "multiplications": sum(configs[0])}
     return result
+
+
+REPORT_EXPONENTS = (16, 64, 256, 1024)
+
+
+def figure_shipped_errors():
+    """``(figure, axes)``: the error of each shipped ``pow2-poly`` and ``spherical-gaussian``
+    column against ``n`` (1..1024), relative (left) and absolute (right), with the targets.
+
+    Examples
+    --------
+    >>> figure, axes = figure_shipped_errors()
+    >>> len(axes)
+    2
+    """
+    from matplotlib.figure import Figure
+
+    from ..fitting.family_tables import FAMILY_TABLE_N, tabulated, table_columns
+
+    figure = Figure(figsize=(10, 4))
+    axes = figure.subplots(1, 2)
+    n = np.array(FAMILY_TABLE_N, dtype=float)
+    for axis, criterion, target, unit in ((axes[0], "relative", 5e-6, 100.0),
+                                          (axes[1], "absolute", 0.5 / 255, 255.0)):
+        for family, degrees, squarings, column_criterion in table_columns():
+            if column_criterion != criterion:
+                continue
+            errors = [tabulated(family, k, degrees, squarings, criterion).error for k in n]
+            label = family if not degrees else f"{family} d={degrees[0]} j={squarings}"
+            axis.loglog(n, np.maximum(np.array(errors) * unit, 1e-16), label=label)
+        axis.axhline(target * unit, color="black", linestyle="--", label="target")
+        axis.set_xlabel("n")
+        axis.set_ylabel("max relative error (%)" if criterion == "relative"
+                        else "max absolute error (1/255)")
+        axis.set_title(f"{criterion}: shipped fits")
+        axis.legend(fontsize=7)
+    figure.tight_layout()
+    return figure, axes
+
+
+def build_beyond_paper(context):
+    """The report's section: the shipped fits against both targets, and the best formula
+    per budget at a few exponents (read from the shipped tables: no fit is made here)."""
+    from .figures import save_figure
+    from .report import Section, _e, _table
+    from ..fitting.family_tables import tabulated
+
+    figure, _ = figure_shipped_errors()
+    save_figure(figure, context.out_dir / "beyond_paper.png")
+    budgets = (("relative", 4, ((3, 1), (4, 0))), ("absolute", 5, ((3, 2), (4, 1), (4, 0))))
+    rows, data = [], []
+    for n in REPORT_EXPONENTS:
+        for criterion, multiplications, configs in budgets:
+            fit = min((tabulated("pow2-poly", n, (d,), j, criterion) for d, j in configs),
+                      key=lambda item: item.error)
+            gaussian = tabulated("spherical-gaussian", n, (), 0, criterion)
+            shown = (lambda e: f"{100 * e:.3g} %") if criterion == "relative" else (
+                lambda e: f"{255 * e:.3g}/255")
+            rows.append([str(n), _e(criterion), str(multiplications),
+                         _e(f"pow2-poly degree {fit.degrees[0]}, j = {fit.squarings}"),
+                         shown(fit.error), shown(gaussian.error)])
+            data.append({"n": n, "criterion": criterion, "multiplications": multiplications,
+                         "degree": fit.degrees[0], "squarings": fit.squarings,
+                         "error": fit.error, "spherical_gaussian_error": gaussian.error})
+    context.write_json("beyond_paper.json", data)
+    body = (
+        "<p>Division-free lobes b(1 - t)^(2^j), b a minimax-fitted polynomial "
+        "(<code>pow2-poly</code>), and the spherical Gaussian exp2(&lambda;(t - 1)) "
+        "(one multiplication and one exp2), from the shipped tables. Targets: 0.0005 % "
+        "relative on the epicenter at four multiplications, 0.5/255 absolute on [0, 1] at "
+        "five. <code>specshade best</code> chooses among every family for any budget.</p>"
+        '<figure><img src="beyond_paper.png" alt="shipped fits against n">'
+        "<figcaption>Error of each shipped fit against n, with the targets.</figcaption>"
+        "</figure>"
+        + _table(["n", "criterion", "multiplications", "best shipped formula", "error",
+                  "spherical Gaussian"], rows, "numbers")
+        + '<p>Data: <a href="beyond_paper.json">beyond_paper.json</a>.</p>'
+    )
+    context.advance("beyond the paper")
+    return Section("beyond-paper", "Beyond the paper: fitted families", body)

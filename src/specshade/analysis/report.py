@@ -347,12 +347,20 @@ def build_explorer(context: ReportContext) -> Section:
     return explorer_section(context)
 
 
+def build_beyond_paper(context: ReportContext) -> Section:
+    """The fitted families against both targets (:mod:`.frontier`)."""
+    from .frontier import build_beyond_paper as build
+
+    return build(context)
+
+
 STANDARD_SECTIONS: tuple[SectionBuilder, ...] = (
     SectionBuilder("introduction", 1, build_intro),
     SectionBuilder("claims", 1, build_claims),
     SectionBuilder("figures", len(FIGURES), build_figures),
     SectionBuilder("methods", len(method_names()), build_methods),
     SectionBuilder("lookup-table size", 1, build_lut_size),
+    SectionBuilder("beyond the paper", 1, build_beyond_paper),
     SectionBuilder("explorer", 1, build_explorer),
 )
 DATA_SECTION = SectionBuilder("data files", 1, build_data_files)
