@@ -26,6 +26,8 @@ settings.register_profile(
 settings.load_profile("specshade")
 
 METHODS = tuple(specshade.method_names())
+# The methods with a form whose n is a run-time argument (the exporters' uniform=True).
+RUNTIME_N_METHODS = tuple(m for m in METHODS if specshade.get_method(m).runtime is not None)
 
 # The values every public function must survive, alone and in every combination.
 SPECIAL_VALUES = (-1.0, 0.0, 1.0, np.inf, -np.inf, np.nan)

@@ -14,7 +14,7 @@ from specshade.fitting import runtime as fits
 from specshade.lobes import chebyshev as chebyshev_runtime
 import inspect
 from specshade.glsl.half import fp16_error_table, fp16_lobe, fp16_max_relative_error
-from specshade.lobes import prepare
+from specshade.lobes import get_method, prepare
 from specshade.lobes.taylor import taylor_coefficients
 
 from conftest import METHODS
@@ -30,6 +30,10 @@ def literals(code: str) -> list[str]:
 @pytest.mark.parametrize("method", METHODS)
 @pytest.mark.parametrize("uniform", [False, True])
 def test_every_method_exports_a_self_contained_function(method, uniform):
+    if uniform and get_method(method).runtime is None:  # fitted for each n
+        with pytest.raises(ValueError, match="has no form with a run-time n"):
+            export_lobe(method, uniform=True)
+        return
     lobe = export_lobe(method, None if uniform else 64, uniform=uniform, one_minus_t="cross")
     signature = "float spec_lobe(float t, float n)" if uniform else "float spec_lobe(float t)"
     assert signature in lobe.code

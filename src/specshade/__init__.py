@@ -11,13 +11,16 @@ from ._version import __version__
 from .analysis import inflection_point, operation_counts
 from .codegen import shader_source
 from .fitting import FitResult, fit
+from .fitting.best import BestResult, best
 from .lobes import METHODS, LobeMethod, canonical_name, get_method, method_names, specular
 
 __all__ = [
     "__version__",
+    "BestResult",
     "FitResult",
     "LobeMethod",
     "METHODS",
+    "best",
     "canonical_name",
     "fit",
     "inflection_point",
