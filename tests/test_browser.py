@@ -87,6 +87,8 @@ def highlight_difference(a: np.ndarray, b: np.ndarray) -> float:
     ("kuijk-blake", 1024, "teapot", "&view=error&scale=16"),
     ("pow2-linear", 2, "spheres", "&squarings=1"),
     ("taylor", 32, "plot", "&terms=4"),
+    ("pow2-poly", 37.5, "teapot", "&degree=4"),
+    ("spherical-gaussian", 16, "spheres", ""),
 ])
 def test_the_explorer_loads_from_disk_and_draws_without_errors(
         page, explorer, method, n, scene, extra, tmp_path):
@@ -169,7 +171,8 @@ def test_the_error_heat_map_is_black_for_exact_and_lit_where_schlick_errs(page, 
 
 
 @pytest.mark.parametrize("method, n", [("schlick", 16), ("exact", 200), ("lyon", 64),
-                                       ("pow2-schlick", 64), ("lut", 64)])
+                                       ("pow2-schlick", 64), ("lut", 64), ("pow2-poly", 64),
+                                       ("spherical-gaussian", 200)])
 def test_the_shader_error_measured_in_the_browser_agrees_with_the_library(
         page, explorer, method, n):
     """The page evaluates the exported shader on the GPU; the library measures its formula
@@ -182,21 +185,24 @@ def test_the_shader_error_measured_in_the_browser_agrees_with_the_library(
     # float32 rounding, plus for pow (exact) what GLSL ES 3.00 allows it: pow is
     # exp2(n log2 t), with log2 within 2^-21 absolute near 1, which n multiplies.
     allowed = 2e-6 + (math.log(2.0) * n * 2.0**-21 if method == "exact" else 0.0)
+    if method == "pow2-poly":
+        # Its error (3e-6 at n = 64) is as small as the effect of the GPU's t, computed with
+        # a division that may be an ulp off the page's: t^n then moves by n ulps of t.
+        allowed += n * 2.0**-24
     assert measured["max_rel_error"] == pytest.approx(library, rel=0.1, abs=allowed)
 
 
 def test_every_method_and_option_value_compiles_and_measures_as_the_library(page, explorer):
-    """Every registered method with every option value the page offers, each at one of
+    """Every method the page offers (each with a run-time n) with every option value, each at one of
     n = 3, 64, 200 in turn: the shader compiles, and its error measured on the GPU is the
     library's (float32 rounding aside). power-angle evaluates cos on the GPU, to which GLSL
     ES 3.00 gives no precision requirement: SwiftShader's moves its error at n = 200 from
     0.51 % to 0.78 %, so it is held to 0.5 % absolute instead."""
-    from specshade import method_names
-    from specshade.analysis.explorer import VARIANT_OPTIONS
+    from specshade.analysis.explorer import VARIANT_OPTIONS, runtime_method_names
 
     open_explorer(page, explorer, "?scene=plot")
     checked = 0
-    for name in method_names():
+    for name in runtime_method_names():
         option, values = VARIANT_OPTIONS.get(name, (None, (None,)))
         for value in values:
             n = (3, 64, 200)[checked % 3]
@@ -208,7 +214,7 @@ def test_every_method_and_option_value_compiles_and_measures_as_the_library(page
             allowed = 5e-3 if name == "power-angle" else 0.1 * library + 1e-4
             assert abs(shader - library) <= allowed, (name, option, value, n, shader, library)
     assert checked == sum(len(VARIANT_OPTIONS.get(m, (None, (None,)))[1])
-                          for m in method_names())
+                          for m in runtime_method_names())
     assert page.errors == [] and page.warnings == []
 
 

@@ -42,7 +42,8 @@ RUNTIME_CASES = [(method, RUNTIME_OPTIONS.get(method, {})) for method in specsha
                  if specshade.get_method(method).runtime is not None]
 # The methods that must have a run-time form (the shader exports promise it for these).
 WITH_RUNTIME = {"exact", "taylor", "chebyshev", "lyon", "power-angle", "lut", "schlick",
-                "kuijk-blake", "scaled-schlick", "pow2-schlick", "pow2-linear"}
+                "kuijk-blake", "scaled-schlick", "pow2-schlick", "pow2-linear", "pow2-poly",
+                "spherical-gaussian"}
 EXPONENTS = np.array([1.0, 1.5, 2.0, 3.0, 7.5, 16.0, 63.0, 64.0, 100.25, 255.5, 256.0, 512.0,
                       1000.0, 1024.0, 0.5, 2000.0, np.nan, -3.0, np.inf], dtype=np.float32)
 T = cosines(1 << 13, seed=3)
@@ -251,7 +252,7 @@ def test_runtime_glsl_compiles(version, tmp_path):
     exponent = "u_n" if version in ("100", "300 es") else "v_n"
     functions, calls = [], []
     for k, (method, options) in enumerate(RUNTIME_CASES):
-        if version == "100" and method == "lut":
+        if version == "100" and trace_runtime(method, **options).tables():
             with pytest.raises(ValueError, match="'300 es'"):
                 shader_source(method, language="glsl", version=version, uniform=True, **options)
             continue
@@ -296,6 +297,12 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
 """
 
 
+# lavapipe compiles a constant table indexed at run time slowly: spherical-gaussian's 1024
+# entries in a fraction of a second, but lut's 4096 (16 samples) or pow2-poly's 4096 to 5120
+# in a minute or more each. Larger tables are validated by naga and not run.
+WGSL_RUN_TABLE_ENTRIES = 1024
+
+
 def test_runtime_wgsl_runs_on_lavapipe(wgpu_device):
     wgpu, device = wgpu_device
     usage = wgpu.BufferUsage
@@ -305,8 +312,9 @@ def test_runtime_wgsl_runs_on_lavapipe(wgpu_device):
     for method, options in RUNTIME_CASES:
         source = shader_source(method, language="wgsl", uniform=True, **options)
         module = device.create_shader_module(code=source + _WGSL_PAIR_MAIN)  # naga validates
-        if method == "lut":
-            continue  # lavapipe compiles constant tables indexed at run time very slowly
+        graph = trace_runtime(method, **options)
+        if sum(table.value.size for table in graph.tables()) > WGSL_RUN_TABLE_ENTRIES:
+            continue  # naga's validation only: see WGSL_RUN_TABLE_ENTRIES
         pipeline = device.create_compute_pipeline(
             layout="auto", compute={"module": module, "entry_point": "main"})
         buffers = [device.create_buffer_with_data(data=a, usage=usage.STORAGE) for a in (t, n)]
@@ -323,7 +331,6 @@ def test_runtime_wgsl_runs_on_lavapipe(wgpu_device):
         compute.end()
         device.queue.submit([encoder.finish()])
         got = np.frombuffer(device.queue.read_buffer(out), dtype=np.float32)
-        graph = trace_runtime(method, **options)
         expected = evaluate(graph, t, n=n)
         differ = got.view(np.uint32) != expected.view(np.uint32)
         if differ.any():

@@ -64,6 +64,20 @@ def test_the_lut_table_is_embedded_as_float32_bit_for_bit(data):
     np.testing.assert_array_equal(values.reshape(expected.shape), expected)
 
 
+def test_every_table_of_a_lobe_is_embedded_not_only_luts():
+    families = explorer_data(methods=["pow2-poly", "spherical-gaussian"], scenes=())
+    for method, variant in (("pow2-poly", "3"), ("pow2-poly", "4"), ("spherical-gaussian", "")):
+        lobe = families["methods"][method]["variants"][variant]["lobe"]
+        options = {"degree": int(variant)} if variant else {}
+        expected = export_lobe(method, uniform=True, version="300 es", **options).textures
+        assert expected and set(lobe["textures"]) == set(expected)
+        for sampler, table in lobe["textures"].items():
+            values = np.frombuffer(base64.b64decode(table["base64"]), dtype="<f4")
+            np.testing.assert_array_equal(values.reshape(expected[sampler].shape),
+                                          expected[sampler])
+    assert families["methods"]["pow2-poly"]["default_option"] == 3
+
+
 def test_the_readout_records_are_the_library_measurements(data):
     records = data["methods"]["pow2-schlick"]["variants"]["2"]["records"]
     assert [r["n"] for r in records] == list(EXPLORER_N)
@@ -131,7 +145,10 @@ def test_the_default_page_offers_every_registered_method_with_a_runtime_n(tmp_pa
     page = explorer_html()
     expected = [m for m in method_names() if specshade.get_method(m).runtime is not None]
     assert embedded(page)["method_names"] == expected
-    assert {"schlick", "pow2-schlick", "lut", "chebyshev"} <= set(expected)
+    assert {"schlick", "pow2-schlick", "lut", "chebyshev", "pow2-poly",
+            "spherical-gaussian"} <= set(expected)
+    # Every registered method but pow2-rational, whose fits are made for one n at a time.
+    assert set(method_names()) - set(expected) == {"pow2-rational"}
 
 
 def test_explorer_lobe_refuses_bad_methods_and_options():

@@ -45,7 +45,9 @@ def test_every_method_exports_a_self_contained_function(method, uniform):
     assert clamps == lobe.code.count("return t >= 0.0 ? clamp(y, 0.0, 1.0) : 0.0;") >= 1
     for text in literals(lobe.code):
         assert math.isfinite(float(text))
-    assert (method == "lut") == bool(lobe.textures)
+    # lut's table, and with a run-time n the fitted families' tables of shipped fits.
+    tabled = method == "lut" or (uniform and method in ("pow2-poly", "spherical-gaussian"))
+    assert tabled == bool(lobe.textures) == bool(lobe.graph.tables())
 
 
 @pytest.mark.parametrize("method", METHODS)

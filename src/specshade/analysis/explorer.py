@@ -11,8 +11,9 @@ Everything the page computes with comes from the library when the page is writte
 
 * **The lobe** is specshade's GLSL ES 3.00 export with a run-time ``n``
   (:func:`explorer_lobe`, the one place that asks for it); the page never writes a lobe of
-  its own. ``lut``'s table is embedded as base64 float32 and bound as an ``R32F`` texture
-  read with ``texelFetch``.
+  its own. Every table the lobe reads (``lut``'s, the per-``n`` constants of ``pow2-poly``
+  and ``spherical-gaussian``) is embedded as base64 float32 and bound as an ``R32F``
+  texture read with ``texelFetch``.
 * **The frame** is the software renderer's (:func:`specshade.render.render`) at the report's
   comparison sizes: the same framed camera, default lights, materials, ambient and
   background, the reflection model of :mod:`specshade.gl.renderer` line for line (Phong
@@ -67,6 +68,8 @@ VARIANT_OPTIONS = {
     "chebyshev": ("degree", (2, 3, 4, 5, 6, 7, 8, 9, 10)),
     "taylor": ("terms", (2, 3, 4, 5, 6)),
     "lyon": ("k", (0, 1, 2, 3, 4, 5)),
+    # The degrees whose relative fits are shipped for every n (squarings 4 - degree).
+    "pow2-poly": ("degree", (3, 4)),
 }
 PLOT_SAMPLES = 2048
 STATIC = "explorer_static"
@@ -347,8 +350,8 @@ def shader_parts() -> dict:
 
 
 def runtime_method_names() -> list[str]:
-    """The registered methods with a run-time-``n`` form, which the page needs (the fitted
-    families ``pow2-poly``, ``pow2-rational`` and ``spherical-gaussian`` have none)."""
+    """The registered methods with a run-time-``n`` form, which the page needs: all but
+    ``pow2-rational``, whose fits are made for one ``n`` at a time and never shipped."""
     return [name for name in method_names() if get_method(name).runtime is not None]
 
 

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import dataclass
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
@@ -39,6 +40,7 @@ from .families import (
     fit_family,
     fit_from_starts,
     measure_lobe,
+    measurement_grid,
 )
 
 FAMILY_TABLE_FILE = "families.json"
@@ -188,3 +190,124 @@ def fitted_family(family: str, n, degrees=(), squarings: int = 0, criterion: str
     if entry is not None and math.isfinite(entry.error):
         return entry
     return fit_family(family, n, degrees, squarings, criterion, epicenter)
+
+
+# --------------------------------------------------------------------------- run-time n
+
+# A run-time n reads these rows: row r holds the constants of n = r + 1.
+RUNTIME_ROWS = len(FAMILY_TABLE_N)
+# The fractional exponents k + f (k = 1..1023) at which the run-time lobe is measured.
+RUNTIME_FRACTIONS = (0.25, 0.5, 0.75)
+# Cosines per exponent in the run-time measurement (measurement_grid's layout).
+RUNTIME_CHECK_POINTS = 2049
+# The run-time error is also stated from this exponent on, past the first rows, where
+# neighbouring fits differ most.
+RUNTIME_FAR_N = 16.0
+
+
+def is_tabulated(family: str, degrees: tuple, squarings: int, criterion: str) -> bool:
+    """Whether the shipped file holds this column (for every ``n`` in 1..1024)."""
+    key = column_key(family, tuple(degrees), squarings, criterion)
+    return key in _shipped()["columns"] and len(_shipped()["n"]) == RUNTIME_ROWS
+
+
+@lru_cache(maxsize=16)
+def runtime_table(family: str, degrees: tuple, squarings: int, criterion: str):
+    """The column as a read-only float32 array of shape ``(1024, columns)``, row ``r`` the
+    constants of $n = r + 1$: the coefficients (lowest degree first) and, for the cut
+    families, the cut; what :func:`specshade.lobes._forms.interpolated_row` reads."""
+    import numpy as np
+
+    if not is_tabulated(family, degrees, squarings, criterion):
+        raise ValueError(f"no shipped column {column_key(family, degrees, squarings, criterion)}")
+    column = _shipped()["columns"][column_key(family, tuple(degrees), squarings, criterion)]
+    columns = [np.asarray(column["coefficients"], dtype=np.float64)]
+    if family != "spherical-gaussian":
+        columns.append(np.asarray(column["cut"], dtype=np.float64)[:, None])
+    table = np.ascontiguousarray(np.concatenate(columns, axis=1).astype(np.float32))
+    table.setflags(write=False)
+    return table
+
+
+@dataclass(frozen=True)
+class RuntimeTableError:
+    r"""What reading a shipped column at a run-time ``n`` costs, measured on the lobe.
+
+    The lobe is the run-time form on float32 cosines (:data:`RUNTIME_CHECK_POINTS` of
+    :func:`~specshade.fitting.families.measurement_grid` per exponent), its error under the
+    column's criterion against $t^n$ in float64.
+
+    Attributes
+    ----------
+    criterion
+        ``"relative"`` (on the epicenter 0.6) or ``"absolute"`` (on [0, 1]).
+    fitted_error
+        Largest error of the shipped fixed-``n`` fits, n = 1..1024 (from the file).
+    integer_error
+        Largest error of the run-time lobe at n = 1..1024.
+    fractional_error, fractional_n
+        Largest error of the run-time lobe at n = k + f (k = 1..1023, f in
+        :data:`RUNTIME_FRACTIONS`) and where it is.
+    excess, far_excess
+        Largest excess of the error at k + f over the larger fixed-``n`` error of k and
+        k + 1: over all k, and for k >= :data:`RUNTIME_FAR_N`.
+    """
+
+    criterion: str
+    fitted_error: float
+    integer_error: float
+    fractional_error: float
+    fractional_n: float
+    excess: float
+    far_excess: float
+
+
+def _lobe_errors(formula, arguments, exponents, criterion: str):
+    import numpy as np
+
+    from .._validation import clamp_cosine
+
+    errors = np.empty(len(exponents))
+    with np.errstate(all="ignore"):
+        for index, n in enumerate(exponents):
+            t = measurement_grid(float(n), criterion, SCALE_EPICENTER,
+                                 RUNTIME_CHECK_POINTS).astype(np.float32)
+            f = formula(clamp_cosine(t), *arguments(np.float32(n)))
+            f = np.clip(np.broadcast_to(f, t.shape), 0.0, 1.0).astype(np.float64)
+            y = t.astype(np.float64) ** float(n)
+            errors[index] = (np.abs(f / y - 1.0) if criterion == "relative"
+                             else np.abs(f - y)).max()
+    return errors
+
+
+@lru_cache(maxsize=16)
+def runtime_table_error(family: str, degrees: tuple, squarings: int,
+                        criterion: str) -> RuntimeTableError:
+    """Measure the run-time form that reads this shipped column
+    (:func:`specshade.lobes._families.column_runtime`) over n = 1..1024 and n = k + f; see
+    :class:`RuntimeTableError`. About a second."""
+    import numpy as np
+
+    from ..lobes._families import column_runtime
+
+    formula, arguments = column_runtime(family, degrees, squarings, criterion)
+    fitted = np.asarray(_shipped()["columns"][column_key(family, degrees, squarings,
+                                                         criterion)]["error"])
+    whole = np.asarray(FAMILY_TABLE_N, dtype=np.float64)
+    integer = _lobe_errors(formula, arguments, whole, criterion)
+    k = whole[:-1]
+    fractional_n = np.concatenate([k + f for f in RUNTIME_FRACTIONS])
+    fractional = _lobe_errors(formula, arguments, fractional_n, criterion)
+    neighbours = np.tile(np.maximum(fitted[:-1], fitted[1:]), len(RUNTIME_FRACTIONS))
+    excess = fractional - neighbours
+    far = np.floor(fractional_n) >= RUNTIME_FAR_N
+    worst = int(np.argmax(fractional))
+    return RuntimeTableError(
+        criterion,
+        fitted_error=float(fitted.max()),
+        integer_error=float(integer.max()),
+        fractional_error=float(fractional[worst]),
+        fractional_n=float(fractional_n[worst]),
+        excess=float(max(excess.max(), 0.0)),
+        far_excess=float(max(excess[far].max(), 0.0)),
+    )

@@ -62,3 +62,84 @@ def check_family_options(criterion, epicenter, squarings, low: int, high: int):
 def high_first(coefficients_low_first) -> tuple:
     """``(c_d, ..., c_1, 1.0)`` from ``(c_1, ..., c_d)``: what :func:`horner` takes."""
     return tuple(float(c) for c in reversed(tuple(coefficients_low_first))) + (1.0,)
+
+
+# ---------------------------------------------------------------------------------------------
+# A run-time n: the shipped fits as a table of per-n constants, read at n by
+# interpolated_row and passed to the fixed-n formula unchanged.
+
+
+def column_runtime(family: str, degrees: tuple, squarings: int, criterion: str):
+    """``(formula, arguments)`` of a shipped column (see
+    :func:`specshade.fitting.family_tables.runtime_table`) with ``n`` a run-time value:
+    ``arguments(n)`` reads the table's row at ``n`` (rows of floor(n) and floor(n) + 1
+    blended linearly) and returns what the fixed-``n`` formula takes."""
+    from ..fitting.family_tables import runtime_table
+    from ._forms import interpolated_row, squaring_floor
+
+    table = runtime_table(family, tuple(degrees), squarings, criterion)
+    if family == "spherical-gaussian":
+        return spherical_gaussian_form, lambda n: (interpolated_row(table, n)[0],)
+    degree, floor = degrees[0], squaring_floor(squarings)
+
+    def arguments(n):
+        row = interpolated_row(table, n)
+        return (tuple(reversed(row[:degree])) + (1.0,), row[degree], squarings, floor)
+
+    return pow2_poly_form, arguments
+
+
+def tabulated_runtime_columns(family: str) -> list[tuple]:
+    """The ``(degrees, squarings, criterion)`` that a run-time ``n`` of ``family`` takes:
+    the shipped columns."""
+    from ..fitting.family_tables import is_tabulated, table_columns
+
+    return [(degrees, squarings, criterion)
+            for name, degrees, squarings, criterion in table_columns()
+            if name == family and is_tabulated(name, degrees, squarings, criterion)]
+
+
+def check_runtime_epicenter(family: str, criterion: str, epicenter) -> None:
+    """The shipped relative fits are for epicenter 0.6; anything else is refused."""
+    from ..fitting.families import SCALE_EPICENTER
+
+    epicenter = validate_epicenter(epicenter)
+    if criterion == "relative" and epicenter != SCALE_EPICENTER:
+        raise ValueError(
+            f"option epicenter = {epicenter:g}: with a run-time n, {family} takes the shipped "
+            f"fits, epicenter {SCALE_EPICENTER:g}")
+
+
+def _percent_or_steps(error: float, criterion: str) -> str:
+    return f"{100 * error:.3g} %" if criterion == "relative" else f"{255 * error:.3g}/255"
+
+
+def column_notes(family: str, degrees: tuple, squarings: int, criterion: str) -> tuple:
+    """What reading the shipped column at a run-time ``n`` costs, measured
+    (:func:`specshade.fitting.family_tables.runtime_table_error`), one line each."""
+    from ..fitting.family_tables import (
+        RUNTIME_FAR_N,
+        RUNTIME_FRACTIONS,
+        runtime_table,
+        runtime_table_error,
+    )
+
+    table = runtime_table(family, tuple(degrees), squarings, criterion)
+    error = runtime_table_error(family, tuple(degrees), squarings, criterion)
+    where = "on the epicenter 0.6" if criterion == "relative" else "on [0, 1]"
+    kind = "relative" if criterion == "relative" else "absolute"
+    fractions = ", ".join(f"k + {f:g}" for f in RUNTIME_FRACTIONS)
+
+    def show(value):
+        return _percent_or_steps(value, criterion)
+
+    return (
+        f"Constants: the shipped {criterion} fits for n = 1..1024, a {table.shape[0]} x "
+        f"{table.shape[1]} float32 table; rows floor(n) and floor(n) + 1 blended linearly.",
+        f"  max {kind} error {where}: {show(error.integer_error)} at integer n (the fixed-n "
+        f"fits: {show(error.fitted_error)}),",
+        f"  {show(error.fractional_error)} at n = {fractions} (worst at n = "
+        f"{error.fractional_n:g}), at most {show(error.excess)} above the larger fixed-n "
+        f"error of k and k + 1,",
+        f"  {show(error.far_excess)} above it for n >= {RUNTIME_FAR_N:g}.",
+    )

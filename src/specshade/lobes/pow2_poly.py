@@ -22,8 +22,22 @@ $n \le 1024$ is read from ``data/families.json``; anything else is fitted on dem
 fraction of a second) and cached. At $n = 256$: 0.00031 % (relative, $d = 3$, $j = 1$) and 0.11/255 (absolute,
 $d = 3$, $j = 2$).
 
+With a run-time $n$ (``uniform=True`` in the shader exports) the coefficients and the cut are
+the shipped fits, a float32 table of 1024 rows (one per integer $n$) read at $n$ with the
+rows of $\lfloor n \rfloor$ and $\lfloor n \rfloor + 1$ blended linearly
+(``interpolated_row`` in ``_forms``), and the formula is this one. Only the shipped columns
+are accepted (degree 3 or 4 at the relative or absolute budgets above, and the plain quartic;
+epicenter 0.6); other options are refused. At integer $n$ the lobe is the fixed-$n$ one;
+between integers it is not a minimax fit, and its error, measured over $n = k + 1/4, 1/2,
+3/4$, is in the shader's comment: largest between $n = 1$ and $2$, where neighbouring fits
+differ most, and close to the fixed-$n$ error from $n = 16$ on.
+
 Warnings
 --------
+Between integer $n$ the blended cut can lie a little past the blended base's turning point,
+so that the lobe rises again by up to $4 \cdot 10^{-5}$ (the plain quartic, relative, $n$
+between 4 and 5), far below one 8-bit step.
+
 The coefficients grow like $(n/2^j)^k$ (about $10^{10}$ for $d = 4$, $j = 0$,
 $n = 1024$); float32 holds them, and the Horner form keeps the rounding relative to the
 value, but a pure polynomial ($j = 0$) of high $n$ is far less accurate than one of the
@@ -38,8 +52,16 @@ degree 1; the polynomial base and its minimax fit are specshade's own.
 
 from __future__ import annotations
 
-from ._base import LobeMethod, Prepared
-from ._families import check_family_options, high_first, pow2_poly_form
+from ._base import LobeMethod, Prepared, RuntimeForm
+from ._families import (
+    check_family_options,
+    check_runtime_epicenter,
+    column_notes,
+    column_runtime,
+    high_first,
+    pow2_poly_form,
+    tabulated_runtime_columns,
+)
 from ._forms import check_integer_option, squaring_floor
 
 MAX_DEGREE = 4
@@ -82,6 +104,35 @@ def _prepare(
     )
 
 
+def _runtime(
+    degree: int = 3,
+    squarings: int | None = None,
+    criterion: str = "relative",
+    epicenter: float = 0.6,
+) -> RuntimeForm:
+    degree = check_integer_option("degree", degree, 1, MAX_DEGREE)
+    if squarings is None:
+        from ._families import check_criterion_option
+
+        squarings = default_squarings(degree, check_criterion_option(criterion))
+    criterion, _, squarings = check_family_options(
+        criterion, 0.6, squarings, 0, MAX_SQUARINGS)
+    check_runtime_epicenter(METHOD.name, criterion, epicenter)
+    columns = tabulated_runtime_columns(METHOD.name)
+    if ((degree,), squarings, criterion) not in columns:
+        accepted = "; ".join(
+            f"degree {d} with squarings {j} ({c})" for (d,), j, c in columns)
+        raise ValueError(
+            f"options degree = {degree}, squarings = {squarings}, criterion = {criterion}: "
+            f"with a run-time n, {METHOD.name} takes the tabulated columns: {accepted}")
+    formula, arguments = column_runtime(METHOD.name, (degree,), squarings, criterion)
+    return RuntimeForm(
+        formula, arguments,
+        {"degree": degree, "squarings": squarings, "criterion": criterion},
+        column_notes(METHOD.name, (degree,), squarings, criterion),
+    )
+
+
 METHOD = LobeMethod(
     name="pow2-poly",
     formula=r"(1 + c_1 x + \dots + c_d x^d)^{2^j},\ x = 1 - t,\ c = c^*(n, d, j)",
@@ -92,4 +143,5 @@ METHOD = LobeMethod(
     prepare=_prepare,
     description="b(1-t)^(2^j), b a fitted polynomial of degree 1-4 (Horner), no division",
     free_parameter="coefficients",
+    runtime=_runtime,
 )

@@ -12,6 +12,10 @@ Defaults: (1, 1) and ``squarings=None``, which gives $j = 6 - p - q$: the paper'
 six multiplications and one division. Nothing of this family is tabulated: every fit is made
 on demand (a fraction of a second) and cached.
 
+It has no form with a run-time $n$: that would need its fits for every $n$ in a table, and
+made on demand they take about 0.1 s each, two minutes for $n = 1..1024$; the shader exports
+refuse ``uniform=True`` for it. ``pow2-poly`` and ``pow2-schlick`` have one.
+
 The denominator is held at or above $10^{-3}$ on all of $[0, 1]$ (no pole); the base is cut
 to 0 from its first zero or turning point on, so the lobe is monotone, at most 1 and exactly
 1 at the peak; bases under the squaring floor are flushed to 0, as in ``pow2-schlick``.

@@ -18,6 +18,15 @@ at five), for one multiplication and one ``exp2``. It is poor at small $n$: 2.2 
 ``rate`` must lie in $[10^{-6}, 10^{6}]$; shipped tables hold the fitted $\lambda$ for every
 integer $n \le 1024$ under both criteria (epicenter 0.6).
 
+With a run-time $n$ (``uniform=True`` in the shader exports) $\lambda$ comes from the shipped
+fits, a float32 table of 1024 rows read at $n$ with the rows of $\lfloor n \rfloor$ and
+$\lfloor n \rfloor + 1$ blended linearly; ``rate`` is refused. $\lambda^*(n)$ is nearly
+linear in $n$, so the blend costs nothing measurable (its excess over the neighbouring fits'
+error is in the shader's comment, a few float32 roundings), and at integer $n$ the lobe is the
+fixed-$n$ one. A closed form was measured as well: $n$ times a polynomial in $1/n$ matches the
+table's lobe only from degree 4 (relative) or 8 (absolute) on, for about as many operations
+as the table read, and is not the fixed-$n$ lobe at integer $n$; the table it is.
+
 References
 ----------
 S. Lagarde, "Spherical Gaussian approximation for Blinn-Phong, Phong and Fresnel", 2012;
@@ -26,8 +35,14 @@ B. Karis, "Physically Based Shading on Mobile", Unreal Engine blog, 2014.
 
 from __future__ import annotations
 
-from ._base import LobeMethod, Prepared
-from ._families import check_family_options, spherical_gaussian_form
+from ._base import LobeMethod, Prepared, RuntimeForm
+from ._families import (
+    check_family_options,
+    check_runtime_epicenter,
+    column_notes,
+    column_runtime,
+    spherical_gaussian_form,
+)
 from ._forms import check_real_option
 
 RATE_RANGE = (1e-6, 1e6)
@@ -53,6 +68,19 @@ def _prepare(
     return Prepared(spherical_gaussian_form, (rate,), params)
 
 
+def _runtime(rate: float | None = None, criterion: str = "relative",
+             epicenter: float = 0.6) -> RuntimeForm:
+    criterion, _, _ = check_family_options(criterion, 0.6, 0, 0, 0)
+    if rate is not None:
+        raise ValueError(
+            "option rate is one lambda for one n: with a run-time n, spherical-gaussian takes "
+            "lambda(n) from the shipped fits (leave rate unset)")
+    check_runtime_epicenter(METHOD.name, criterion, epicenter)
+    formula, arguments = column_runtime(METHOD.name, (), 0, criterion)
+    return RuntimeForm(formula, arguments, {"criterion": criterion},
+                       column_notes(METHOD.name, (), 0, criterion))
+
+
 METHOD = LobeMethod(
     name="spherical-gaussian",
     formula=r"2^{\lambda (t - 1)},\ \lambda = \lambda^*(n)",
@@ -63,4 +91,5 @@ METHOD = LobeMethod(
     prepare=_prepare,
     description="exp2(lambda (t - 1)), lambda fitted: one multiplication, one exp2",
     free_parameter="rate",
+    runtime=_runtime,
 )

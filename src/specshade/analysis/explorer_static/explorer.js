@@ -124,11 +124,13 @@
   const programs = new Map();
   const textures = new Map();
 
-  function lobeTextures(lobe) {
-    // The lookup table: R32F, nearest, read by texelFetch (no filtering, no mipmaps).
+  function lobeTextures(variantKey, lobe) {
+    // Each table of the lobe (lut's, the fitted families' constants): R32F, nearest, read
+    // by texelFetch (no filtering, no mipmaps). Keyed by method and option: two lobes may
+    // name their tables alike.
     const bound = [];
     for (const [sampler, table] of Object.entries(lobe.textures)) {
-      const key = sampler + ":" + table.width + "x" + table.height;
+      const key = variantKey + ":" + sampler;
       let texture = textures.get(key);
       if (!texture) {
         texture = gl.createTexture();
@@ -159,7 +161,7 @@
         frame: link(frame.vertex, frame.fragment_prefix + DATA.exact.code + lobe.code +
                     frame.fragment_suffix),
         plot: link(plot.vertex, plot.fragment_prefix + lobe.code + plot.fragment_suffix),
-        textures: lobeTextures(lobe),
+        textures: lobeTextures(key, lobe),
         code: lobe.code,
       };
       programs.set(key, entry);
