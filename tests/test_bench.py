@@ -194,7 +194,7 @@ def test_the_public_call_is_timed_beside_its_kernel(tiny):
 def test_the_cli_table_shows_the_public_call_ratios(tiny):
     from rich.console import Console
 
-    from specshade.cli import _bench_table
+    from specshade.cli.report import _bench_table
 
     console = Console(width=250, record=True)
     console.print(_bench_table(tiny))

@@ -10,7 +10,7 @@ import pytest
 from specshade import specular
 from specshade.bench import kernel_benchmark
 from specshade.bench import native
-from specshade.cli import _bench_table
+from specshade.cli.report import _bench_table
 
 BIT_IDENTICAL = ("schlick", "pow2-schlick", "pow2-linear", "lut", "chebyshev")
 TRANSCENDENTAL = ("exact", "taylor", "power-angle", "kuijk-blake")

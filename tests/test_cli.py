@@ -13,7 +13,8 @@ import pytest
 from click.testing import CliRunner
 
 import specshade
-from specshade.cli import cli, main, method_record, parse_exponent_list, parse_option_value
+from specshade.cli import cli, main
+from specshade.cli.common import method_record, parse_exponent_list, parse_option_value
 from specshade.fitting.tables import fit_on_demand, table_path
 
 RELATIVE_TOLERANCE = 1e-9

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from specshade.cli import parse_size
+from specshade.cli.common import parse_size
 from specshade.render import compare, render
 
 from test_cli import assert_one_line_error, invoke, run_main

@@ -402,7 +402,7 @@ def write_explorer(out_dir, data: dict | None = None):
 
 def explorer_section(context):
     """The report's section: writes ``explorer.html`` beside ``index.html`` and links it."""
-    from .report import Section
+    from .report_parts import Section
 
     path = write_explorer(context.out_dir)
     context.advance("explorer")

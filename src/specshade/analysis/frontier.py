@@ -190,7 +190,7 @@ def build_beyond_paper(context):
     """The report's section: the shipped fits against both targets, and the best formula
     per budget at a few exponents (read from the shipped tables: no fit is made here)."""
     from .figures import save_figure
-    from .report import Section, _e, _table
+    from .report_parts import Section, _e, _table
     from ..fitting.family_tables import tabulated
 
     figure, _ = figure_shipped_errors()

@@ -10,7 +10,7 @@ import html
 from pathlib import Path
 
 from ..lobes import method_names
-from .report import ReportContext, Section, SectionBuilder
+from .report_parts import ReportContext, Section, SectionBuilder
 
 # Built-in scenes only: the report needs no file from outside the package.
 COMPARISON_SCENES = ("teapot", "spheres")

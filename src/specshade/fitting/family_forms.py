@@ -1,0 +1,192 @@
+r"""The lobe families as the fitter sees them: their bases and gradients, where a base is
+cut, the lobe on a grid, and how its error is measured under each criterion.
+
+:mod:`specshade.fitting.families` fits them; the formulas that every backend runs are in
+:mod:`specshade.lobes._families`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy import optimize
+
+from .._validation import validate_exponent
+from ..lobes._families import check_criterion_option as check_criterion
+
+_LIVE_LOBE = 1e-7
+_NO_CUT = 2.0  # a cut past x = 1: the base is kept on all of [0, 1]
+
+
+# --------------------------------------------------------------------------- the bases
+
+
+def _power_rows(u: np.ndarray, degree: int) -> np.ndarray:
+    """Columns $u, u^2, \\dots, u^d$."""
+    return np.stack([u**k for k in range(1, degree + 1)], axis=1) if degree else np.zeros(
+        (u.size, 0))
+
+
+def _polynomial(u, coefficients):
+    """$1 + \\sum_k c_k u^k$ (coefficients lowest first)."""
+    result = np.zeros_like(u)
+    for c in reversed(tuple(coefficients)):
+        result = (result + c) * u
+    return result + 1.0
+
+
+def _base_and_gradient(family, degrees, a, u):
+    """The base $B(u)$ and $\\partial B/\\partial a$ (one column per coefficient)."""
+    if family == "pow2-poly":
+        return _polynomial(u, a), _power_rows(u, degrees[0])
+    if family == "pow2-rational":
+        dp, dq = degrees
+        p = _polynomial(u, a[:dp])
+        q = _polynomial(u, a[dp:])
+        b = p / q
+        gradient = np.concatenate(
+            [_power_rows(u, dp) / q[:, None], -(b / q)[:, None] * _power_rows(u, dq)], axis=1
+        )
+        return b, gradient
+    rate = a[0]
+    b = np.exp2(-rate * u)
+    return b, (-math.log(2.0) * u * b)[:, None]
+
+
+def _roots_in(coefficients_low_first, high: float) -> list:
+    """Real roots in $(0, high]$ of a polynomial given lowest degree first."""
+    c = np.trim_zeros(np.asarray(coefficients_low_first, dtype=float), "b")
+    if c.size <= 1:
+        return []
+    roots = np.roots(c[::-1])
+    real = roots[np.abs(roots.imag) <= 1e-9 * np.maximum(1.0, np.abs(roots.real))].real
+    return sorted(float(r) for r in real if 0.0 < r <= high)
+
+
+def cut_point(family: str, degrees: tuple, coefficients, high: float = 1.0) -> float:
+    r"""The first $x \in (0, high]$ where the base is 0 or turns, else 2.0 (no cut).
+
+    ``coefficients`` as in :class:`FamilyFit` (in $x$). From there on the lobe is 0, so it
+    never rises as $t$ falls.
+
+    Parameters
+    ----------
+    family, degrees, coefficients
+        As in :class:`FamilyFit`.
+    high
+        The largest $x$ looked at.
+
+    Returns
+    -------
+    float
+        The cut in $x$, or 2.0.
+
+    Examples
+    --------
+    >>> cut_point("pow2-poly", (1,), (-4.0,))  # 1 - 4x is 0 at x = 1/4
+    0.25
+    >>> cut_point("pow2-poly", (2,), (-2.0, 2.0))  # 1 - 2x + 2x^2 turns at x = 1/2
+    0.5
+    """
+    coefficients = [float(c) for c in coefficients]
+    if family == "spherical-gaussian":
+        return _NO_CUT
+    if family == "pow2-poly":
+        p = [1.0] + coefficients
+        derivative = [k * p[k] for k in range(1, len(p))]
+        candidates = _roots_in(p, high) + _roots_in(derivative, high)
+    else:
+        dp, dq = degrees
+        p = np.array([1.0] + coefficients[:dp])
+        q = np.array([1.0] + coefficients[dp:])
+        dp_ = np.polynomial.polynomial.polyder(p)
+        dq_ = np.polynomial.polynomial.polyder(q)
+        numerator = np.polynomial.polynomial.polysub(
+            np.polynomial.polynomial.polymul(dp_, q), np.polynomial.polynomial.polymul(p, dq_)
+        )
+        candidates = _roots_in(p, high) + _roots_in(numerator, high) + _roots_in(q, high)
+    return min(candidates) if candidates else _NO_CUT
+
+
+def family_lobe(family, degrees, squarings, coefficients, cut, x):
+    """The lobe $B(x)^{2^j}$, 0 from ``cut`` on, in float64 (the fitter's model)."""
+    x = np.asarray(x, dtype=float)
+    b, _ = _base_and_gradient(family, degrees, tuple(coefficients), x)
+    b = np.where(x < cut, b, 0.0)
+    return np.maximum(b, 0.0) ** (2**squarings)
+
+
+# --------------------------------------------------------------------------- measurement
+
+
+def measurement_grid(n: float, criterion: str, epicenter: float = 0.6, points: int = 8193):
+    """Cosines on which :func:`measure_lobe` looks for the largest error: the epicenter
+    (relative), or all of [0, 1] with most points where the lobe lives (absolute)."""
+    if criterion == "relative":
+        low = epicenter ** (1.0 / n)
+        return 1.0 - (1.0 - low) * np.linspace(0.0, 1.0, points)
+    live = 1.0 - _LIVE_LOBE ** (1.0 / n)
+    dense = 1.0 - live * np.linspace(0.0, 1.0, points) ** 2
+    return np.unique(np.concatenate([dense, np.linspace(0.0, 1.0, points // 4)]))
+
+
+def measure_lobe(lobe, n, criterion: str = "relative", epicenter: float = 0.6) -> float:
+    r"""The largest error of ``lobe(t)`` (float64 in, float64 out) against $t^n$.
+
+    ``"relative"``: $\max |f/t^n - 1|$ on $t \in [y_e^{1/n}, 1]$; ``"absolute"``:
+    $\max |f - t^n|$ on $[0, 1]$. The largest values of a dense grid are refined by a
+    bounded scalar search between their neighbours.
+
+    Parameters
+    ----------
+    lobe
+        A function of a float64 array of cosines in [0, 1].
+    n
+        The exponent, in [1, 1024].
+    criterion
+        ``"relative"`` or ``"absolute"``.
+    epicenter
+        The epicenter's lower bound (``"relative"`` only).
+
+    Returns
+    -------
+    float
+        The largest error (``inf`` where the lobe is not finite).
+
+    Raises
+    ------
+    ValueError
+        For an invalid ``n`` or criterion.
+
+    Examples
+    --------
+    >>> round(measure_lobe(lambda t: t**2, 2.0), 12)
+    0.0
+    >>> round(measure_lobe(lambda t: t, 2.0, "absolute"), 6)  # t - t^2 peaks at 1/4
+    0.25
+    """
+    n = validate_exponent(n)
+    criterion = check_criterion(criterion)
+
+    def error(t):
+        t = np.asarray(t, dtype=float)
+        with np.errstate(all="ignore"):
+            f = np.asarray(lobe(t), dtype=float)
+            y = t**n
+            return np.abs(f / y - 1.0) if criterion == "relative" else np.abs(f - y)
+
+    t = measurement_grid(n, criterion, epicenter)
+    e = error(t)
+    if not np.all(np.isfinite(e)):
+        return math.inf
+    best = float(np.max(e))
+    order = np.argsort(e)[::-1][:8]
+    for i in order:
+        low, high = sorted((t[max(i - 1, 0)], t[min(i + 1, t.size - 1)]))
+        if high > low:
+            result = optimize.minimize_scalar(
+                lambda v: -float(error(np.array([v]))[0]), bounds=(low, high),
+                method="bounded", options={"xatol": 1e-15 + 1e-13 * (high - low)})
+            best = max(best, -float(result.fun))
+    return best
