@@ -314,7 +314,7 @@ def three_spec(n: float, k_s: float) -> tuple[dict, object]:
     default = Material()
     scene = scene.with_material(Material(diffuse=default.diffuse, specular=(1, 1, 1),
                                          k_s=k_s))
-    frame = resolve_frame(scene, TEAPOT_SIZE, "phong", "blinn")
+    frame = resolve_frame(scene, TEAPOT_SIZE, "phong", "half-vector")
     geometry = scene_geometry(frame.scene)
     near, far = depth_range(frame.camera, frame.scene.bounds)
     camera = frame.camera

@@ -40,13 +40,13 @@ def test_render_writes_the_library_image(tmp_path):
     np.testing.assert_array_equal(pixels, expected)
 
 
-def test_render_passes_shading_lobe_and_options(tmp_path):
+def test_render_passes_shading_cosine_and_options(tmp_path):
     out = tmp_path / "torus.png"
     invoke("render", "--scene", "torus", "--method", "pow2-schlick", "--n", "100",
-           "--size", SIZE, "--shading", "gouraud", "--lobe", "phong", "--normalize",
+           "--size", SIZE, "--shading", "gouraud", "--cosine", "reflected", "--normalize",
            "--option", "squarings=2", "--out", out)
     expected = render("torus", "pow2-schlick", 100, size=(64, 48), shading="gouraud",
-                      lobe="phong", normalize=True, squarings=2).srgb8
+                      cosine="reflected", normalize=True, squarings=2).srgb8
     np.testing.assert_array_equal(np.asarray(Image.open(out)), expected)
 
 

@@ -235,7 +235,7 @@ def test_bad_arguments_list_the_valid_ones():
         shader_source("schlick", 8, language="hlsl", version="4_0")
     with pytest.raises(ValueError, match="has no versions"):
         shader_source("schlick", 8, language="wgsl", version="1.0")
-    with pytest.raises(ValueError, match="accepted options: k"):
+    with pytest.raises(ValueError, match="accepted options: squarings"):
         shader_source("lyon", 8, language="c", slope=3)
     with pytest.raises(ValueError, match="True or False"):
         shader_source("schlick", 8, language="c", fma=1)

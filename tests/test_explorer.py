@@ -81,7 +81,7 @@ def test_the_frame_is_the_software_renderers(data):
     from specshade.render.frame import resolve_frame, scene_geometry
 
     scene = data["scenes"]["teapot"]
-    frame = resolve_frame("teapot", (scene["width"], scene["height"]), "phong", "blinn")
+    frame = resolve_frame("teapot", (scene["width"], scene["height"]), "phong", "half-vector")
     near, far = depth_range(frame.camera, frame.scene.bounds)
     matrix = world_to_clip(frame.camera, frame.width / frame.height, near, far)
     np.testing.assert_allclose(np.reshape(scene["world_to_clip"], (4, 4)).T, matrix)

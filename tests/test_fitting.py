@@ -222,7 +222,7 @@ def test_result_record():
     assert isinstance(result, FitResult)
     assert result.method == "pow2-schlick" and result.n == 64.0 and result.epicenter == 0.6
     assert result.options == {"squarings": 3}
-    assert set(result.params) == {"k", "squarings", "a"}
+    assert set(result.params) == {"k", "squarings", "power"}
     record = result.to_dict()
     assert set(record) == {
         "method",

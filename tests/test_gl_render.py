@@ -96,14 +96,14 @@ def test_every_method_matches_the_software_renderer(method):
 
 
 @pytest.mark.parametrize("shading", ["flat", "gouraud", "phong"])
-@pytest.mark.parametrize("lobe", ["blinn", "phong"])
-def test_shading_and_lobes_match_the_software_renderer(shading, lobe):
-    assert_matches_software("torus", "exact", 64, shading=shading, lobe=lobe)
+@pytest.mark.parametrize("cosine", ["half-vector", "reflected"])
+def test_shading_and_lobes_match_the_software_renderer(shading, cosine):
+    assert_matches_software("torus", "exact", 64, shading=shading, cosine=cosine)
 
 
 def test_normalization_matches_the_software_renderer():
     assert_matches_software("spheres", "scaled-schlick", None, normalize=True)
-    assert_matches_software("torus", "exact", 32, normalize=True, lobe="phong")
+    assert_matches_software("torus", "exact", 32, normalize=True, cosine="reflected")
 
 
 def test_culling_matches_the_software_renderer():
@@ -124,7 +124,7 @@ def test_camera_inside_a_mesh_matches_the_software_renderer():
 
 def test_cross_form_matches_the_software_renderer():
     assert_matches_software("torus", "pow2-schlick", 128, one_minus_t="cross")
-    assert_matches_software("torus", "kuijk-blake", 16, one_minus_t="cross", lobe="phong")
+    assert_matches_software("torus", "kuijk-blake", 16, one_minus_t="cross", cosine="reflected")
 
 
 def test_lights_materials_and_orientation():

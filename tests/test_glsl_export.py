@@ -87,7 +87,7 @@ SQUARING = re.compile(r"float \w+ = (\w+) \* \1;")
 
 def test_squarings_are_unrolled():
     assert len(SQUARING.findall(glsl_function("pow2-schlick", 200, squarings=5))) == 5
-    assert len(SQUARING.findall(glsl_function("lyon", 64, k=3))) == 3
+    assert len(SQUARING.findall(glsl_function("lyon", 64, squarings=3))) == 3
 
 
 def test_exact_never_takes_pow_of_zero():

@@ -190,8 +190,8 @@ class TestHugeIntegers:
                 call()
 
     @pytest.mark.parametrize("method, option", [
-        ("taylor", "terms"), ("chebyshev", "degree"), ("chebyshev", "cutoff"), ("lyon", "k"),
-        ("power-angle", "k"), ("lut", "samples"), ("scaled-schlick", "a"),
+        ("taylor", "terms"), ("chebyshev", "degree"), ("chebyshev", "cutoff"), ("lyon", "squarings"),
+        ("power-angle", "squarings"), ("lut", "samples"), ("scaled-schlick", "a"),
         ("scaled-schlick", "epicenter"), ("pow2-schlick", "squarings"),
         ("pow2-schlick", "target_error"), ("pow2-schlick", "max_squarings"),
         ("pow2-linear", "epicenter"),
@@ -313,9 +313,9 @@ class TestCachedResultsAreNotShared:
         ("pow2-linear", "squarings", 1, True),
         ("pow2-schlick", "max_squarings", 1, True),
         ("chebyshev", "degree", 1, True),
-        ("lyon", "k", 1, True),
-        ("lyon", "k", 0, False),
-        ("power-angle", "k", 1, True),
+        ("lyon", "squarings", 1, True),
+        ("lyon", "squarings", 0, False),
+        ("power-angle", "squarings", 1, True),
     ])
     @pytest.mark.parametrize("valid_first", [False, True])
     def test_the_cache_tells_booleans_from_integers(

@@ -147,14 +147,14 @@ class TestOptions:
             ("chebyshev", {"cutoff": 0.0}),
             ("chebyshev", {"cutoff": 0.6}),
             ("chebyshev", {"cutoff": np.nan}),
-            ("lyon", {"k": -1}),
-            ("lyon", {"k": 11}),
-            ("lyon", {"k": "2"}),
-            ("power-angle", {"k": 3}),
-            ("power-angle", {"k": 0}),
-            ("power-angle", {"k": 2048}),
-            ("power-angle", {"k": 2.0}),
-            ("power-angle", {"k": True}),
+            ("lyon", {"squarings": -1}),
+            ("lyon", {"squarings": 11}),
+            ("lyon", {"squarings": "2"}),
+            ("power-angle", {"squarings": 11}),
+            ("power-angle", {"squarings": -1}),
+            ("power-angle", {"k": 2}),
+            ("power-angle", {"squarings": 1.5}),
+            ("power-angle", {"squarings": True}),
             ("lut", {"samples": 1}),
             ("lut", {"samples": (1 << 20) + 1}),
             ("lut", {"interpolation": "cubic"}),
@@ -191,9 +191,9 @@ class TestOptions:
             ("taylor", {"terms": 2}),
             ("taylor", {"terms": 12.0}),
             ("chebyshev", {"degree": 1, "cutoff": 0.5}),
-            ("lyon", {"k": 0}),
-            ("power-angle", {"k": 1}),
-            ("power-angle", {"k": 1024}),
+            ("lyon", {"squarings": 0}),
+            ("power-angle", {"squarings": 0}),
+            ("power-angle", {"squarings": 10}),
             ("lut", {"samples": 2, "interpolation": "nearest"}),
             ("kuijk-blake", {"constants": "printed"}),
             ("scaled-schlick", {"a": 20.0}),
@@ -209,7 +209,7 @@ class TestOptions:
 
     def test_defaults_match_the_records(self):
         assert get_method("taylor").options == {"terms": 3}
-        assert get_method("lyon").options == {"k": 2}
+        assert get_method("lyon").options == {"squarings": 2}
         assert get_method("lut").options == {"samples": 1024, "interpolation": "linear"}
         assert get_method("pow2-schlick").options["max_squarings"] == 5
         assert get_method("pow2-schlick").options["target_error"] == pytest.approx(1 / 255)
@@ -407,9 +407,9 @@ class TestPrepare:
         assert prepare("pow2-schlick", 64) is prepare("Pow2_Schlick", 64.0)
 
     def test_params_are_public(self):
-        assert set(prepare("pow2-schlick", 64).params) == {"k", "squarings", "a"}
+        assert set(prepare("pow2-schlick", 64).params) == {"k", "squarings", "power"}
         params = prepare("pow2-schlick", 64, squarings=4).params
-        assert params["a"] == 16 and params["squarings"] == 4
+        assert params["power"] == 16 and params["squarings"] == 4
         assert prepare("lut", 8).params["memory_bytes"] == 256 * 1024 * 4
         assert prepare("scaled-schlick", 64, a=70.0).params == {"a": 70.0}
 

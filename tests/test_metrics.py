@@ -72,7 +72,7 @@ def test_max_absolute_error_of_fitted_forms():
 
 def test_max_absolute_error_limits():
     assert max_absolute_error("exact", 64) == 0.0
-    assert max_absolute_error("lyon", 16, k=4) < 1e-14  # 2^k = n: exact
+    assert max_absolute_error("lyon", 16, squarings=4) < 1e-14  # 2^j = n: exact
     # The 3-term Taylor series is clamped at 1 where the exact lobe is 0 (Fig. 1).
     assert max_absolute_error("taylor", 64) == 1.0
 
@@ -101,7 +101,7 @@ def test_periphery_of_lyon_ends_where_the_base_reaches_zero(n, k):
     # The base 1 - n(1 - t)/2^k is flushed to 0 under 2^(-126/2^k) (so that its squarings
     # stay out of float32's subnormal range): the lobe ends at t = 1 - (1 - floor) 2^k/n,
     # a hair above the zero of the base, 1 - 2^k/n.
-    result = periphery("lyon", n, k=k)
+    result = periphery("lyon", n, squarings=k)
     floor = 2.0 ** (-126.0 / 2**k)
     end = 1 - (1 - floor) * 2**k / n
     assert end - 1e-4 <= result["zero_at_t"] <= end + 1e-12

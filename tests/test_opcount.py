@@ -85,7 +85,7 @@ def test_default_pow2_counts_follow_the_chosen_squarings():
 
 @pytest.mark.parametrize("k", range(0, 6))
 def test_lyon(k):
-    counts = operation_counts("lyon", 64, k=k)
+    counts = operation_counts("lyon", 64, squarings=k)
     assert counts["multiplications"] == k + 1
     assert counts["divisions"] == counts["transcendentals"] == 0
 
@@ -102,7 +102,7 @@ def test_power_angle():
         assert counts["transcendentals"] == 2
         assert counts["multiplications"] == 1 + int(math.log2(k))
         assert counts["comparisons"] == 2
-    assert operation_counts("power-angle", 64, k=1)["multiplications"] == 1
+    assert operation_counts("power-angle", 64, squarings=0)["multiplications"] == 1
 
 
 @pytest.mark.parametrize("terms", [2, 3, 6, 12])

@@ -107,10 +107,10 @@ def test_monotone_where_promised(method, data, seed):
 @pytest.mark.parametrize(
     "method, options",
     [
-        ("lyon", {"k": 0}),
-        ("lyon", {"k": 5}),
-        ("power-angle", {"k": 1}),
-        ("power-angle", {"k": 64}),
+        ("lyon", {"squarings": 0}),
+        ("lyon", {"squarings": 5}),
+        ("power-angle", {"squarings": 0}),
+        ("power-angle", {"squarings": 6}),
         ("lut", {"interpolation": "nearest"}),
         ("lut", {"samples": 64}),
         ("kuijk-blake", {"constants": "printed"}),
@@ -158,7 +158,7 @@ def test_fitted_error_bound_holds_on_the_epicenter(method, n, seed):
     [
         ("taylor", {"terms": 5}),
         ("chebyshev", {"degree": 3}),
-        ("lyon", {"k": 4}),
+        ("lyon", {"squarings": 4}),
         ("pow2-schlick", {"squarings": 5}),
         ("pow2-linear", {"squarings": 1}),
         ("scaled-schlick", {"a": 1.5}),
@@ -199,7 +199,7 @@ def test_lyon_side_of_the_exact_lobe(n, k, seed):
     # With r = n / 2^k: t^r >= 1 - r (1 - t) for r >= 1 and <= for r <= 1 (Bernoulli), so the
     # lobe is too narrow for 2^k < n and too wide for 2^k > n.
     t = lobe_cosines(seed, n)
-    fast, exact = specular(t, n, "lyon", k=k), t**n
+    fast, exact = specular(t, n, "lyon", squarings=k), t**n
     slack = 8 * (n + 1) * EPS  # 1 - s (1 - t) rounds by about 2 s ulps; ^2^k: about 2 n ulps
     bad = fast > exact + slack if 2**k <= n else fast < exact - slack
     assert not bad.any(), describe_failures(t, fast, exact, bad)

@@ -206,7 +206,7 @@ def test_lyon(n, k):
         return max(1 - n * (1 - x) / mp.mpf(2) ** k, mp.mpf(0)) ** (2**k)
 
     t = cosines(n)
-    actual = specular(t, n, "lyon", k=k) if k != 2 else specular(t, n, "lyon")
+    actual = specular(t, n, "lyon", squarings=k) if k != 2 else specular(t, n, "lyon")
     assert_matches(t, actual, reference(lobe, t))
 
 
@@ -214,7 +214,7 @@ def test_lyon_is_exact_when_two_to_the_k_is_n():
     t = np.linspace(0.0, 1.0, 101)
     for k in range(0, 6):
         n = 2.0**k
-        assert_matches(t, specular(t, n, "lyon", k=k), reference(lambda x: x**n, t))
+        assert_matches(t, specular(t, n, "lyon", squarings=k), reference(lambda x: x**n, t))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -247,7 +247,7 @@ def documented_k(n: float) -> int:
 )
 def test_power_angle_k_rule(n, k):
     assert documented_k(n) == k
-    assert prepare("power-angle", n).params["k"] == k
+    assert prepare("power-angle", n).params["power"] == k
 
 
 @pytest.mark.parametrize("n", EXPONENTS)
@@ -260,7 +260,7 @@ def test_power_angle(n, k):
         return max(mp.cos(angle), mp.mpf(0)) ** kk
 
     t = cosines(n)
-    options = {} if k is None else {"k": k}
+    options = {} if k is None else {"squarings": k.bit_length() - 1}
     assert_matches(t, specular(t, n, "power-angle", **options), reference(lobe, t))
 
 
@@ -452,7 +452,7 @@ def test_pow2_schlick(n, squarings):
     options = {} if squarings is None else {"squarings": squarings}
     params = prepare("pow2-schlick", n, **options).params
     k, j = params["k"], params["squarings"]
-    assert params["a"] == 2**j
+    assert params["power"] == 2**j
     t = cosines(n)
     expected = reference(lambda x: (x / (k - k * x + x)) ** (2**j), t)
     assert_matches(t, specular(t, n, "pow2-schlick", **options), expected)

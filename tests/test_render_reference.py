@@ -60,7 +60,7 @@ def sphere_scene(subdivisions: int) -> Scene:
     )
 
 
-def analytic_sphere(method, n, lobe="blinn", normalize=False, k_s=MATERIAL.k_s, **options):
+def analytic_sphere(method, n, lobe="half-vector", normalize=False, k_s=MATERIAL.k_s, **options):
     """``(image, n_dot_v)``: the reflection model at the exact sphere under each pixel centre."""
     width, height = SIZE
     view = CAMERA.view_matrix()
@@ -95,7 +95,7 @@ def analytic_sphere(method, n, lobe="blinn", normalize=False, k_s=MATERIAL.k_s, 
             to_light = to_light / np.sqrt(squared)[..., None]
             falloff = 1.0 / squared
         n_dot_l = np.sum(normal * to_light, axis=-1)
-        if lobe == "blinn":
+        if lobe == "half-vector":
             half = to_light + to_eye
             half /= np.linalg.norm(half, axis=-1, keepdims=True)
             t = np.sum(normal * half, axis=-1)
@@ -151,7 +151,7 @@ def tessellation_error_bound(scene: Scene, method, n, lobe, normalize, **options
             falloff_change = 4.0 * sagitta / light_distance
         angle_change = (
             normal_turn + 0.5 * (view_turn + light_turn)
-            if lobe == "blinn"
+            if lobe == "half-vector"
             else 2.0 * normal_turn + view_turn + 2.0 * light_turn
         )
         specular_change = nu * (
@@ -169,17 +169,17 @@ def tessellation_error_bound(scene: Scene, method, n, lobe, normalize, **options
 @pytest.mark.parametrize(
     "method, lobe, normalize",
     [
-        ("exact", "blinn", False),
-        ("exact", "phong", False),
-        ("exact", "blinn", True),
-        ("exact", "phong", True),
-        ("pow2-schlick", "blinn", False),
+        ("exact", "half-vector", False),
+        ("exact", "reflected", False),
+        ("exact", "half-vector", True),
+        ("exact", "reflected", True),
+        ("pow2-schlick", "half-vector", False),
     ],
 )
 def test_sphere_matches_analytic_reference(method, lobe, normalize):
     n = 48.0
     scene = sphere_scene(5)
-    result = render(scene, method, n, size=SIZE, lobe=lobe, normalize=normalize)
+    result = render(scene, method, n, size=SIZE, cosine=lobe, normalize=normalize)
     reference, n_dot_v = analytic_sphere(method, n, lobe, normalize)
     interior = n_dot_v >= 0.5
     assert interior.sum() > 2000

@@ -122,7 +122,7 @@ def analytic_plane(method, n, size, lobe, **options):
     to_light /= np.sqrt(squared)[..., None]
     to_eye = -direction
     n_dot_l = to_light @ normal
-    if lobe == "blinn":
+    if lobe == "half-vector":
         half = to_light + to_eye
         t = (half / np.linalg.norm(half, axis=-1, keepdims=True)) @ normal
     else:
@@ -136,14 +136,14 @@ def analytic_plane(method, n, size, lobe, **options):
 
 
 @pytest.mark.parametrize("method", method_names())
-@pytest.mark.parametrize("lobe", ["blinn", "phong"])
+@pytest.mark.parametrize("lobe", ["half-vector", "reflected"])
 def test_every_method_is_evaluated_inside_the_pixel_loop_as_specular_evaluates_it(method, lobe):
     # On a plane the interpolated normal is exact and the point lies on the plane, off only
     # by the snapping of vertices to 1/256 pixel: the renderer's image and the numpy
     # evaluation of the same lobe agree closely everywhere (lobes with steps, such as the
     # Chebyshev cut-off, may differ on the few pixels sitting on a step).
     size = (64, 48)
-    rendered = render(plane_scene(), method, 40, size=size, lobe=lobe).linear.astype(np.float64)
+    rendered = render(plane_scene(), method, 40, size=size, cosine=lobe).linear.astype(np.float64)
     reference = analytic_plane(method, 40, size, lobe)
     error = np.abs(rendered - reference).max(axis=-1)
     assert np.mean(error > 1e-3) <= 0.002, method
@@ -239,7 +239,7 @@ def test_size_limits_are_inclusive():
     [
         ({"method": "phong-ish"}, "unknown method"),
         ({"shading": "toon"}, "shading"),
-        ({"lobe": "ward"}, "lobe"),
+        ({"cosine": "ward"}, "cosine"),
         ({"method": "lut", "n": 512}, "outside"),
         ({"method": "exact", "n": 0.5}, "outside"),
         ({"method": "exact", "n": float("nan")}, "outside"),
@@ -310,8 +310,8 @@ def test_camera_inside_a_mesh_scene(name):
 
 
 def test_energy_normalization_scales_the_highlight():
-    assert energy_normalization(64.0, "blinn") == pytest.approx(72.0 / 8.0)
-    assert energy_normalization(64.0, "phong") == pytest.approx(66.0 / 2.0)
+    assert energy_normalization(64.0, "half-vector") == pytest.approx(72.0 / 8.0)
+    assert energy_normalization(64.0, "reflected") == pytest.approx(66.0 / 2.0)
     # A sphere lit and seen head-on: at the centre N.L = N.H = 1, so the normalized highlight
     # is (n + 8)/8 times the plain one.
     scene = Scene(
@@ -335,8 +335,8 @@ def test_no_specular_where_the_light_is_behind_the_surface():
         camera=Camera(eye=(0.0, 0.0, 50.0), field_of_view=3.0),
         ambient=(0.1, 0.1, 0.1),
     )
-    for lobe in ("blinn", "phong"):
-        image = render(scene, "exact", 1, size=SMALL, lobe=lobe).linear
+    for lobe in ("half-vector", "reflected"):
+        image = render(scene, "exact", 1, size=SMALL, cosine=lobe).linear
         covered = image.sum(axis=-1) > 0.0
         assert covered.sum() > 1000
         # The rim (N.L > 0 just past the outline) is not visible from the front.

@@ -259,6 +259,6 @@ def test_explicit_squarings_bypass_the_policy():
     assert prepare("pow2-schlick", 64, squarings=5).params == {
         "k": fitted_parameter("pow2-schlick", 64, 5, 0.6),
         "squarings": 5,
-        "a": 32,
+        "power": 32,
     }
     assert specular(0.99, 64, "pow2-schlick", squarings=5) == pytest.approx(0.99**64, rel=2e-3)

@@ -407,10 +407,10 @@ def lyon_error_profile(n: float, k: int = 2, inner: float = 0.9, floor: float = 
     errors = {}
     for zone, lobe_levels in levels.items():
         t = lobe_levels ** (1.0 / n)
-        errors[zone] = float(np.max(np.abs(specular(t, n, method="lyon", k=k) / t**n - 1.0)))
+        errors[zone] = float(np.max(np.abs(specular(t, n, method="lyon", squarings=k) / t**n - 1.0)))
     t_edge = np.array(EPICENTER ** (1.0 / n))
-    edge = float(abs(specular(t_edge, n, method="lyon", k=k) / EPICENTER - 1.0))
-    outside = periphery("lyon", n, EPICENTER, k=k)
+    edge = float(abs(specular(t_edge, n, method="lyon", squarings=k) / EPICENTER - 1.0))
+    outside = periphery("lyon", n, EPICENTER, squarings=k)
     zero_at = outside["zero_at_t"]
     return {
         "n": float(n),

@@ -405,7 +405,7 @@ def describe_lyon_zones(measurement: dict) -> dict:
         for p in profiles
     )
     detail = (
-        "Lyon (k = 2), max |relative error| near the peak (t^n >= 0.9) / at the epicenter's "
+        "Lyon (2 squarings), max |relative error| near the peak (t^n >= 0.9) / at the epicenter's "
         f"edge (t^n = {EPICENTER}) / in the periphery (0.01 <= t^n < {EPICENTER}): "
         + "; ".join(
             _zones(p)

@@ -66,7 +66,7 @@ VARIANT_OPTIONS = {
     "pow2-linear": ("squarings", (0, 1, 2, 3, 4, 5)),
     "chebyshev": ("degree", (2, 3, 4, 5, 6, 7, 8, 9, 10)),
     "taylor": ("terms", (2, 3, 4, 5, 6)),
-    "lyon": ("k", (0, 1, 2, 3, 4, 5)),
+    "lyon": ("squarings", (0, 1, 2, 3, 4, 5)),
 }
 PLOT_SAMPLES = 2048
 STATIC = "explorer_static"
@@ -191,7 +191,7 @@ def frame_data(scene_name: str) -> dict:
     from .report_extras import COMPARISON_SIZE, SCENE_SIZES
 
     size = SCENE_SIZES.get(scene_name, COMPARISON_SIZE)
-    frame = resolve_frame(scene_name, size, "phong", "blinn")
+    frame = resolve_frame(scene_name, size, "phong", "half-vector")
     scene, camera, lights = frame.scene, frame.camera, frame.lights
     if len(lights) > MAX_LIGHTS:
         raise ValueError(f"the explorer draws at most {MAX_LIGHTS} lights")

@@ -293,7 +293,7 @@ _option_option = click.option(
     "option_pairs",
     metavar="KEY=VALUE",
     multiple=True,
-    help="A method option (repeatable), e.g. --option k=3; see 'specshade methods'.",
+    help="A method option (repeatable), e.g. --option squarings=3; see 'specshade methods'.",
 )
 _epicenter_option = click.option(
     "--epicenter",

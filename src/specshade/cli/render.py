@@ -124,8 +124,10 @@ def load_cli_scene(scene_text: str, keywords: dict):
 _shading_options = [
     click.option("--shading", type=click.Choice(["phong", "gouraud", "flat"]), default="phong",
                  show_default=True, help="Per-pixel normals (phong), per-vertex colour, or flat."),
-    click.option("--lobe", type=click.Choice(["blinn", "phong"]), default="blinn",
-                 show_default=True, help="t = N.H (blinn) or t = R.V (phong)."),
+    click.option("--cosine", type=click.Choice(["half-vector", "reflected"]),
+                 default="half-vector", show_default=True,
+                 help="The lobe's cosine: t = N.H (half-vector, Blinn) or t = R.V (reflected, "
+                 "Phong)."),
     click.option("--normalize", is_flag=True, help="Energy-normalize the highlight."),
 ]
 
@@ -151,7 +153,7 @@ def _with_shading_options(command):
 @click.option("--backend", type=click.Choice(["software", "gl"]), default="software",
               show_default=True, help="specshade's rasterizer or OpenGL (EGL, no display).")
 @_option_option
-def render_command(scene, method_name, n_text, size_text, out_path, shading, lobe, normalize,
+def render_command(scene, method_name, n_text, size_text, out_path, shading, cosine, normalize,
                    view_text, crease_text, light_texts, cull, backend, option_pairs) -> None:
     """Render a scene with one lobe method and write a PNG."""
     record = _method(method_name)
@@ -167,7 +169,7 @@ def render_command(scene, method_name, n_text, size_text, out_path, shading, lob
     prepare(record.name, n, **options)  # the options' values, before the scene is loaded
     check_writable_file(out_path)
     scene = load_cli_scene(scene, scene_keywords)
-    result = render(scene, record.name, n, size=size, shading=shading, lobe=lobe,
+    result = render(scene, record.name, n, size=size, shading=shading, cosine=cosine,
                     normalize=normalize, cull_back_faces=cull, backend=backend, **options)
     written = result.save_png(out_path)
     click.echo(f"wrote {written} ({size[0]}x{size[1]}, {record.name}, n = {_number(n)})")
@@ -185,7 +187,7 @@ def render_command(scene, method_name, n_text, size_text, out_path, shading, lob
 @_with_view_options
 @click.option("--save-images", is_flag=True, help="Also write each method's image.")
 @_json_option
-def compare_command(scene, methods_text, n_text, size_text, out_dir, shading, lobe, normalize,
+def compare_command(scene, methods_text, n_text, size_text, out_dir, shading, cosine, normalize,
                     view_text, crease_text, light_texts, save_images, as_json) -> None:
     """Compare methods as pictures: each image beside its difference from exact."""
     from ..render import compare
@@ -199,7 +201,7 @@ def compare_command(scene, methods_text, n_text, size_text, out_dir, shading, lo
     check_writable_directory(out_dir)
     scene = load_cli_scene(scene, scene_keywords)
     report = compare(scene, [record.name for record in records], n, out_dir, size=size,
-                     shading=shading, lobe=lobe, normalize=normalize, save_images=save_images)
+                     shading=shading, cosine=cosine, normalize=normalize, save_images=save_images)
     if as_json:
         _echo_json(report)
         return

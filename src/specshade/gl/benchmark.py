@@ -30,14 +30,14 @@ def gl_frame_benchmark(
     warmup: int = 3,
     read_back: bool = True,
     shading: str = "phong",
-    lobe: str = "blinn",
+    cosine: str = "half-vector",
     **options,
 ) -> dict:
     """Median, minimum and maximum seconds per frame of :func:`specshade.gl.render`.
 
     Parameters
     ----------
-    scene, method, n, size, shading, lobe, **options
+    scene, method, n, size, shading, cosine, **options
         As for :func:`specshade.gl.render`.
     repeats
         Timed frames (at least 1).
@@ -58,7 +58,7 @@ def gl_frame_benchmark(
     if isinstance(warmup, bool) or not isinstance(warmup, int) or warmup < 0:
         raise ValueError(f"warmup = {warmup!r} must be a non-negative integer")
     started = time.perf_counter()
-    frame = prepare_frame(scene, method, n, size, shading, lobe, **options)
+    frame = prepare_frame(scene, method, n, size, shading, cosine, **options)
     try:
         set_up = time.perf_counter() - started
 

@@ -412,7 +412,7 @@ class GLFrame:
             self._depth.release()
 
 
-def _set_up_draws(context, scene, geometry, exponents, exported, shading, lobe_kind, common):
+def _set_up_draws(context, scene, geometry, exponents, exported, shading, cosine, common):
     """One draw per mesh: its program (its exponent's lobe), vertex array and uniforms."""
     buffer = _vertex_buffer(context, scene, geometry)
     draws = []
@@ -432,7 +432,7 @@ def _set_up_draws(context, scene, geometry, exponents, exported, shading, lobe_k
         uniforms.update(
             diffuse=tuple(float(v) for v in material.diffuse),
             specular=tuple(float(v) for v in np.multiply(material.specular, material.k_s)),
-            normalization=float(energy_normalization(exponent, lobe_kind)),
+            normalization=float(energy_normalization(exponent, cosine)),
         )
         # Faces of one mesh are contiguous in the scene's arrays.
         draws.append(
@@ -448,7 +448,7 @@ def prepare_frame(
     n: float | None = 64.0,
     size=DEFAULT_SIZE,
     shading: str = "phong",
-    lobe: str = "blinn",
+    cosine: str = "half-vector",
     *,
     normalize: bool = False,
     camera: Camera | None = None,
@@ -460,13 +460,13 @@ def prepare_frame(
     """Validate everything, then set up a :class:`GLFrame` (arguments as for :func:`render`).
 
     Every argument is checked, and every lobe exported, before the GL context is touched:
-    a bad method, option, exponent, size, shading, lobe or scene raises ``ValueError``
+    a bad method, option, exponent, size, shading, cosine or scene raises ``ValueError``
     without a shader being compiled.
     """
     started = time.perf_counter()
-    frame = resolve_frame(scene, size, shading, lobe, camera, lights)
-    scene, shading, lobe_kind, camera, lights = (
-        frame.scene, frame.shading, frame.lobe, frame.camera, frame.lights
+    frame = resolve_frame(scene, size, shading, cosine, camera, lights)
+    scene, shading, cosine, camera, lights = (
+        frame.scene, frame.shading, frame.cosine, frame.camera, frame.lights
     )
     width, height = frame.width, frame.height
     if len(lights) > MAX_LIGHTS:
@@ -489,14 +489,14 @@ def prepare_frame(
         "world_to_clip": np.ascontiguousarray(matrix.T, dtype=np.float32),  # column-major
         "eye": tuple(float(v) for v in camera.eye),
         "ambient": tuple(float(v) for v in scene.ambient),
-        "phong_lobe": lobe_kind == "phong",
+        "phong_lobe": cosine == "reflected",
         "normalize_energy": bool(normalize),
         **_light_uniforms(lights),
     }
     prepared_at = time.perf_counter()
 
     with current_gl_context() as context:
-        draws = _set_up_draws(context, scene, geometry, exponents, exported, shading, lobe_kind,
+        draws = _set_up_draws(context, scene, geometry, exponents, exported, shading, cosine,
                               common)
         renderer_name = str(context.info["GL_RENDERER"])
     info = {
@@ -505,7 +505,7 @@ def prepare_frame(
         "options": dict(options),
         "exponents": exponents,
         "shading": shading,
-        "lobe": lobe_kind,
+        "cosine": cosine,
         "normalize": bool(normalize),
         "size": (width, height),
         "triangles": int(len(geometry.triangles)),
@@ -527,7 +527,7 @@ def render(
     n: float | None = 64.0,
     size=DEFAULT_SIZE,
     shading: str = "phong",
-    lobe: str = "blinn",
+    cosine: str = "half-vector",
     *,
     normalize: bool = False,
     cull_back_faces: bool = False,
@@ -541,7 +541,7 @@ def render(
 
     Parameters
     ----------
-    scene, method, n, size, shading, lobe, normalize, cull_back_faces, camera, lights
+    scene, method, n, size, shading, cosine, normalize, cull_back_faces, camera, lights
         As for :func:`specshade.render.render`.
     one_minus_t, arccos
         How the lobe is exported (:func:`specshade.glsl.glsl_function`):
@@ -570,7 +570,7 @@ def render(
         n,
         size,
         shading,
-        lobe,
+        cosine,
         normalize=normalize,
         camera=camera,
         lights=lights,

@@ -222,7 +222,7 @@ def fitted_form(method: str, parameter: float, squarings: int | None) -> Prepare
     if squarings is None:
         return Prepared(formula, arguments(parameter), {"a": parameter})
     return Prepared(formula, arguments(parameter, squarings),
-                    {"k": parameter, "squarings": squarings, "a": 2**squarings})
+                    {"k": parameter, "squarings": squarings, "power": 2**squarings})
 
 
 def interpolated_row(table, n, first_n: float = 1.0) -> tuple:

@@ -6,6 +6,9 @@ near the peak (both are $1 - m\theta^2/2 + \dots$), $\cos^n\theta \approx
 squarings. It is exact for $k = n$. The scaled angle is clamped at $\pi/2$, so the lobe is 0
 past $\theta = (\pi/2)\sqrt{k/n}$.
 
+The option is ``squarings`` $= j = \log_2 k$, the name every method gives its number of
+squarings; the parameters report ``power`` $= k$.
+
 Rule for $k$ when not given: $k = 2^{\lceil \log_2(n)/2 \rceil}$, the power of two at or
 just above $\sqrt n$ (so $k = 1$ for $n = 1$, 2 for $n \le 4$, 4 for $n \le 16$, 8 for
 $n \le 64$, 16 for $n \le 256$, 32 for $n \le 1024$): the error falls as $k$ grows and the
@@ -27,9 +30,8 @@ import math
 import numpy as np
 
 from ._base import LobeMethod, Prepared, RuntimeForm
-from ._forms import square_repeatedly, squaring_floor
+from ._forms import check_integer_option, square_repeatedly, squaring_floor
 from .._ops import literal, where_less
-from .._validation import short_repr
 
 HALF_PI = 0.5 * math.pi
 MAX_K = 1024
@@ -79,16 +81,16 @@ def power_angle_runtime_arguments(n):
     return (np.sqrt(n / k), k, np.exp2(-126.0 / k))
 
 
-def _checked_k(k) -> int:
-    if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 1 or k > MAX_K or (
-        int(k) & (int(k) - 1)
-    ):
-        raise ValueError(f"option k = {short_repr(k)} must be a power of two in [1, {MAX_K}]")
-    return int(k)
+MAX_SQUARINGS = MAX_K.bit_length() - 1
 
 
-def _runtime(k: int | None = None) -> RuntimeForm:
-    if k is None:
+def _checked_power(squarings) -> int:
+    """The power $k = 2^j$ of option ``squarings`` $= j$."""
+    return 2 ** check_integer_option("squarings", squarings, 0, MAX_SQUARINGS)
+
+
+def _runtime(squarings: int | None = None) -> RuntimeForm:
+    if squarings is None:
         return RuntimeForm(
             power_angle_runtime_formula,
             power_angle_runtime_arguments,
@@ -96,26 +98,23 @@ def _runtime(k: int | None = None) -> RuntimeForm:
             ("k: the power of two at or above sqrt(n), by doublings; one squaring per power "
              "of two below k.",),
         )
-    k = _checked_k(k)
-    squarings = k.bit_length() - 1
+    k = _checked_power(squarings)
     floor = squaring_floor(squarings)
     return RuntimeForm(
         power_angle_formula,
         lambda n: (np.sqrt(n / float(k)), squarings, floor),
-        {"k": k},
-        (f"k = {k} (option k); scale sqrt(n / k).",),
+        {"squarings": squarings},
+        (f"k = 2^{squarings} = {k} (option squarings); scale sqrt(n / k).",),
     )
 
 
-def _prepare(n: float, k: int | None = None) -> Prepared:
-    if k is None:
-        k = power_angle_k(n)
-    k = _checked_k(k)
-    squarings = k.bit_length() - 1
+def _prepare(n: float, squarings: int | None = None) -> Prepared:
+    k = power_angle_k(n) if squarings is None else _checked_power(squarings)
+    j = k.bit_length() - 1
     return Prepared(
         power_angle_formula,
-        (math.sqrt(n / k), squarings, squaring_floor(squarings)),
-        {"k": k, "scale": math.sqrt(n / k)},
+        (math.sqrt(n / k), j, squaring_floor(j)),
+        {"squarings": j, "power": k, "scale": math.sqrt(n / k)},
     )
 
 
@@ -124,7 +123,7 @@ METHOD = LobeMethod(
     formula=r"\cos^k(\theta \sqrt{n/k}),\ \theta = \arccos t,\ k = 2^j",
     reference="the source paper's reference [4]: cos^n(theta) ~ cos^k(theta sqrt(n/k))",
     monotonic=True,
-    options={"k": None},
+    options={"squarings": None},
     prepare=_prepare,
     description="cos^k(theta*sqrt(n/k)), k a power of two near sqrt(n): needs arccos and cos",
     runtime=_runtime,

@@ -45,12 +45,12 @@ from .scene import (
     sphere_mesh,
     torus_mesh,
 )
-from .shading import LOBES, SHADINGS, energy_normalization
+from .shading import COSINES, SHADINGS, energy_normalization
 from .teapot import teapot_mesh
 
 __all__ = [
     "Camera",
-    "LOBES",
+    "COSINES",
     "Label",
     "Light",
     "MAX_IMAGE_SIDE",

@@ -97,7 +97,7 @@ def compare(
     out_dir,
     size=(480, 360),
     shading: str = "phong",
-    lobe: str = "blinn",
+    cosine: str = "half-vector",
     *,
     normalize: bool = False,
     save_images: bool = False,
@@ -110,7 +110,7 @@ def compare(
         A :class:`~specshade.render.scene.Scene`, or a name or path for :func:`load_scene`.
     methods
         Method names, or a dict from method name to that method's options.
-    n, size, shading, lobe, normalize
+    n, size, shading, cosine, normalize
         As for :func:`~specshade.render.render`; ``size`` at least 7 x 7.
     out_dir
         Folder for ``contact_sheet.png`` and ``metrics.json`` (created if needed). Every
@@ -132,7 +132,7 @@ def compare(
     out_dir = Path(os.fspath(out_dir))
     if out_dir.exists() and not out_dir.is_dir():
         raise ValueError(f"out_dir {out_dir} exists and is not a folder")
-    settings: dict = dict(n=n, size=(width, height), shading=shading, lobe=lobe,
+    settings: dict = dict(n=n, size=(width, height), shading=shading, cosine=cosine,
                           normalize=normalize)
     reference = render(scene, REFERENCE_METHOD, **settings)
     camera = reference.camera
@@ -151,7 +151,7 @@ def compare(
         "exponents": reference.info["exponents"],
         "size": [width, height],
         "shading": reference.info["shading"],
-        "lobe": reference.info["lobe"],
+        "cosine": reference.info["cosine"],
         "normalize": bool(normalize),
         "space": "sRGB-encoded values in [0, 1]",
         "methods": metrics,
@@ -230,7 +230,7 @@ def contact_sheet(reference, results, metrics, report):
     exponents = sorted(set(report["exponents"]))
     figure.suptitle(
         f"{report['scene']}: n = {', '.join(f'{e:g}' for e in exponents)}, "
-        f"{report['shading']} shading, {report['lobe']} lobe"
+        f"{report['shading']} shading, {report['cosine']} cosine"
         + (", normalized" if report["normalize"] else ""),
         fontsize=10,
     )

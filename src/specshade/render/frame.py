@@ -2,7 +2,7 @@
 
 The software renderer (:mod:`specshade.render.pipeline`) and the OpenGL one
 (:mod:`specshade.gl.renderer`) resolve a frame the same way here, so that they draw the same
-picture: the size, the shading and lobe choices, the framed camera and the scene's lights,
+picture: the size, the shading and cosine choices, the framed camera and the scene's lights,
 every mesh in one set of arrays, and each material's exponent.
 """
 
@@ -20,7 +20,7 @@ from .camera import Camera
 from .material import Material
 from .mesh import face_normals
 from .scene import Light, Scene, load_scene
-from .shading import LOBES, SHADINGS
+from .shading import COSINES, SHADINGS
 
 MAX_IMAGE_SIDE = 8192
 DEFAULT_SIZE = (640, 480)
@@ -34,16 +34,16 @@ class FrameArguments:
     width: int
     height: int
     shading: str
-    lobe: str
+    cosine: str
     camera: Camera
     lights: tuple
 
 
-def resolve_frame(scene, size, shading, lobe, camera=None, lights=None) -> FrameArguments:
+def resolve_frame(scene, size, shading, cosine, camera=None, lights=None) -> FrameArguments:
     """Check a frame's arguments; load the scene, frame its camera, light it as it says."""
     width, height = validate_size(size)
     shading = checked_choice(shading, SHADINGS, "shading")
-    lobe = checked_choice(lobe, LOBES, "lobe")
+    cosine = checked_choice(cosine, COSINES, "cosine")
     if not isinstance(scene, Scene):
         scene = load_scene(scene)
     if camera is None:
@@ -56,7 +56,7 @@ def resolve_frame(scene, size, shading, lobe, camera=None, lights=None) -> Frame
     for light in lights:
         if not isinstance(light, Light):
             raise ValueError(f"lights must be Light objects, got {type(light).__name__}")
-    return FrameArguments(scene, width, height, shading, lobe, camera, lights)
+    return FrameArguments(scene, width, height, shading, cosine, camera, lights)
 
 
 def validate_size(size, minimum: int = 1) -> tuple[int, int]:

@@ -60,7 +60,7 @@ def render(
     n: float | None = 64.0,
     size=DEFAULT_SIZE,
     shading: str = "phong",
-    lobe: str = "blinn",
+    cosine: str = "half-vector",
     *,
     normalize: bool = False,
     cull_back_faces: bool = False,
@@ -85,8 +85,9 @@ def render(
         ``(width, height)`` in pixels, each in [1, 8192].
     shading
         ``"phong"`` (per-pixel normals, the default), ``"gouraud"`` or ``"flat"``.
-    lobe
-        ``"blinn"`` ($t = N\cdot H$) or ``"phong"`` ($t = R\cdot V$).
+    cosine
+        The cosine the lobe takes: ``"half-vector"`` ($t = N\cdot H$, Blinn's) or
+        ``"reflected"`` ($t = R\cdot V$, Phong's).
     normalize
         Energy normalization of the highlight: $(n+8)/(8\pi)$ for Blinn, $(n+2)/(2\pi)$ for
         Phong (see :mod:`specshade.render.shading`).
@@ -111,7 +112,7 @@ def render(
     Raises
     ------
     ValueError
-        For an unknown method, option, shading or lobe; an exponent outside the method's
+        For an unknown method, option, shading or cosine; an exponent outside the method's
         range; a bad size; and every bad-scene case of :func:`load_scene`.
 
     Notes
@@ -128,11 +129,11 @@ def render(
         from ..gl import render as render_with_gl
 
         return render_with_gl(
-            scene, method, n, size, shading, lobe, normalize=normalize,
+            scene, method, n, size, shading, cosine, normalize=normalize,
             cull_back_faces=cull_back_faces, camera=camera, lights=lights, **options,
         )
     started = time.perf_counter()
-    frame = resolve_frame(scene, size, shading, lobe, camera, lights)
+    frame = resolve_frame(scene, size, shading, cosine, camera, lights)
     geometry = scene_geometry(frame.scene)
     lobe_set_up = set_up_lobe(frame, geometry, method, n, normalize, options)
     prepared_at = time.perf_counter()
@@ -164,7 +165,7 @@ class ShadingModel(NamedTuple):
     light_kind: np.ndarray  # (lights,), LIGHT_DIRECTIONAL or LIGHT_POINT
     light_vector: np.ndarray  # (lights, 3), world coordinates
     light_strength: np.ndarray  # (lights, 3), colour times intensity
-    phong_lobe: bool  # t = R.V rather than N.H
+    reflected_cosine: bool  # t = R.V rather than N.H
     normalize: bool
 
 
@@ -206,13 +207,13 @@ def set_up_lobe(frame, geometry, method, n, normalize, options) -> LobeSetUp:
     model = ShadingModel(
         diffuse=np.array([m.diffuse for m in materials], dtype=np.float64),
         specular=np.array([np.multiply(m.specular, m.k_s) for m in materials], dtype=np.float64),
-        normalization=np.array([energy_normalization(e, frame.lobe) for e in exponents],
+        normalization=np.array([energy_normalization(e, frame.cosine) for e in exponents],
                                dtype=np.float64),
         ambient=np.asarray(frame.scene.ambient, dtype=np.float64),
         light_kind=light_kind,
         light_vector=light_vector,
         light_strength=light_strength,
-        phong_lobe=frame.lobe == "phong",
+        reflected_cosine=frame.cosine == "reflected",
         normalize=bool(normalize),
     )
     return LobeSetUp(method, exponents, shade_pixels, shade_points, constants, model)
@@ -245,7 +246,7 @@ def frame_info(frame, geometry, lobe: LobeSetUp, screen, triangle_id, times, opt
         "options": dict(options),
         "exponents": lobe.exponents,
         "shading": frame.shading,
-        "lobe": frame.lobe,
+        "cosine": frame.cosine,
         "normalize": bool(normalize),
         "size": (frame.width, frame.height),
         "triangles": int(len(geometry.triangles)),

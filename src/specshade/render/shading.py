@@ -13,7 +13,8 @@ Two things share the name Phong and are kept apart here:
 
   with $a$ the ambient light, $k_d$ the diffuse colour, $k_s\,s$ the specular weight times
   the specular colour, $D \approx t^n$ the lobe of any registry method, $t = N\cdot H$
-  (``lobe="blinn"``, $H = (L + V)/\lVert L + V\rVert$) or $t = R\cdot V$ (``lobe="phong"``,
+  (``cosine="half-vector"``, $H = (L + V)/\lVert L + V\rVert$: Blinn) or $t = R\cdot V$
+  (``cosine="reflected"``: Phong,
   $R = 2(N\cdot L)N - L$), treated as :func:`specshade.specular` treats it (no highlight
   for a negative $t$, $t$ above 1 taken as 1, the lobe clamped to [0, 1]). Without energy
   normalization $g_i = 1$ (the classic model: no cosine on the highlight). With it,
@@ -53,20 +54,22 @@ from numba import njit
 from .raster import HALF_PIXEL, STATE_BACK, SUBPIXEL, original_weights
 
 SHADINGS = ("flat", "gouraud", "phong")
-LOBES = ("blinn", "phong")
+# Which cosine the lobe takes: N.H with the half vector (Blinn), or R.V with the reflected
+# light direction (Phong). Not the shading: "phong" shading interpolates normals.
+COSINES = ("half-vector", "reflected")
 LIGHT_DIRECTIONAL = 0
 LIGHT_POINT = 1
 
 
-def energy_normalization(n: float, lobe: str) -> float:
+def energy_normalization(n: float, cosine: str) -> float:
     r"""$\nu(n)$: $(n+8)/8$ for Blinn, $(n+2)/2$ for Phong ($\pi$ times the BRDF factor).
 
     Examples
     --------
-    >>> energy_normalization(8.0, "blinn"), energy_normalization(2.0, "phong")
+    >>> energy_normalization(8.0, "half-vector"), energy_normalization(2.0, "reflected")
     (2.0, 2.0)
     """
-    return (n + 8.0) / 8.0 if lobe == "blinn" else (n + 2.0) / 2.0
+    return (n + 8.0) / 8.0 if cosine == "half-vector" else (n + 2.0) / 2.0
 
 
 REFLECTION_SOURCE = '''
