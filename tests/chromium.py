@@ -67,8 +67,8 @@ class Page:
         if message.type == "error":
             self.errors.append(message.text)
         elif message.type == "warning" and not (
-            message.text.startswith("[.WebGL-") and "GL Driver Message (OpenGL, Performance" in
-            message.text
+            message.text.startswith("[.WebGL-")
+            and "GL Driver Message (OpenGL, Performance" in message.text
         ):
             # Chromium's own performance notes ("GPU stall due to ReadPixels", when a busy
             # machine has not finished the frame that the page reads back) are not the
@@ -88,8 +88,9 @@ def frame_pixels(frame: dict) -> np.ndarray:
 def open_explorer(page: Page, html_path: Path, query: str) -> dict:
     """Load the explorer from disk with ``query``; wait until it has drawn; its state."""
     page.page.goto(html_path.resolve().as_uri() + query)
-    page.page.wait_for_function("window.specshadeExplorer && window.specshadeExplorer.ready",
-                                timeout=60_000)
+    page.page.wait_for_function(
+        "window.specshadeExplorer && window.specshadeExplorer.ready", timeout=60_000
+    )
     return page.page.evaluate("specshadeExplorer.state")
 
 

@@ -24,8 +24,12 @@ from specshade.cli import cli, main
 
 @pytest.fixture(scope="module")
 def tiny():
-    return kernel_benchmark(methods=["exact", "schlick", "pow2-schlick", "lut"],
-                            exponents=(64, 300), size=4096, repeats=2)
+    return kernel_benchmark(
+        methods=["exact", "schlick", "pow2-schlick", "lut"],
+        exponents=(64, 300),
+        size=4096,
+        repeats=2,
+    )
 
 
 def test_records_cover_every_method_and_exponent(tiny):
@@ -42,7 +46,9 @@ def test_ratios_are_consistent_with_the_timings(tiny):
     for record in tiny["methods"]:
         baseline = tiny["baselines"][str(record["n"])]
         power = baseline["numpy_power"]["median"]
-        assert record["compiled_vs_numpy_power"] == pytest.approx(power / record["compiled"]["median"])
+        assert record["compiled_vs_numpy_power"] == pytest.approx(
+            power / record["compiled"]["median"]
+        )
         for path in ("numpy", "compiled"):
             timing = record[path]
             assert 0 < timing["low"] <= timing["median"] <= timing["high"]
@@ -77,10 +83,15 @@ def test_time_call_counts_every_repeat():
     assert isinstance(timing, Timing) and timing.low <= timing.median <= timing.high
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    ({"size": 0}, "size"), ({"size": 2.5}, "size"), ({"repeats": 0}, "repeats"),
-    ({"methods": ["nope"]}, "valid methods"),
-])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"size": 0}, "size"),
+        ({"size": 2.5}, "size"),
+        ({"repeats": 0}, "repeats"),
+        ({"methods": ["nope"]}, "valid methods"),
+    ],
+)
 def test_bad_arguments(kwargs, match):
     with pytest.raises(ValueError, match=match):
         kernel_benchmark(**{"size": 64, "repeats": 1, **kwargs})
@@ -95,8 +106,9 @@ def test_run_benchmark_runs_kernels_then_frames():
 
 
 def test_frame_benchmark_records():
-    frames = frame_benchmark(scenes=("sphere", "no-such-scene"), size=(48, 32), repeats=2,
-                             gl=False)
+    frames = frame_benchmark(
+        scenes=("sphere", "no-such-scene"), size=(48, 32), repeats=2, gl=False
+    )
     assert [(r["scene"], r["method"]) for r in frames["records"]] == [
         ("sphere", "exact"),
         ("sphere", "pow2-schlick"),
@@ -148,7 +160,10 @@ def test_frame_benchmark_with_gl():
     assert frames["gl"]["available"] and frames["gl"]["renderer"]
     backends = [(r["method"], r["backend"]) for r in frames["records"]]
     assert backends == [
-        ("exact", "software"), ("exact", "gl"), ("pow2-schlick", "software"), ("pow2-schlick", "gl")
+        ("exact", "software"),
+        ("exact", "gl"),
+        ("pow2-schlick", "software"),
+        ("pow2-schlick", "gl"),
     ]
     software = {r["method"]: r for r in frames["records"] if r["backend"] == "software"}
     driver = {r["method"]: r for r in frames["records"] if r["backend"] == "gl"}
@@ -215,12 +230,21 @@ def test_time_alternating_times_every_function_every_round():
     assert [len(r) for r in rounds] == [3, 3] and len(timings) == 2
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    ({"frame_size": (0, 0)}, "width"), ({"frame_size": (64, 9000)}, "height"),
-    ({"frame_size": "big"}, "size"), ({"size": 0}, "size"), ({"size": 1.5}, "size"),
-    ({"repeats": 0}, "repeats"), ({"repeats": True}, "repeats"), ({"quick": "yes"}, "quick"),
-    ({"frames": None}, "frames"), ({"progress": 3}, "progress"),
-])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"frame_size": (0, 0)}, "width"),
+        ({"frame_size": (64, 9000)}, "height"),
+        ({"frame_size": "big"}, "size"),
+        ({"size": 0}, "size"),
+        ({"size": 1.5}, "size"),
+        ({"repeats": 0}, "repeats"),
+        ({"repeats": True}, "repeats"),
+        ({"quick": "yes"}, "quick"),
+        ({"frames": None}, "frames"),
+        ({"progress": 3}, "progress"),
+    ],
+)
 def test_run_benchmark_checks_every_argument_before_any_timing(monkeypatch, kwargs, match):
     import specshade.bench as bench
 
@@ -249,8 +273,7 @@ def test_cli_bench_refuses_a_bad_frame_size_before_any_timing(monkeypatch, capsy
 def test_time_alternating_runs_more_rounds_within_its_budget():
     from specshade.bench.kernels import time_alternating
 
-    _, rounds = time_alternating([lambda: None, lambda: None], 10, 3, budget=0.05,
-                                 max_rounds=40)
+    _, rounds = time_alternating([lambda: None, lambda: None], 10, 3, budget=0.05, max_rounds=40)
     assert [len(r) for r in rounds] == [40, 40]  # short calls: the cap, not the budget
     _, rounds = time_alternating([lambda: time.sleep(0.02)], 10, 2, budget=0.01)
     assert len(rounds[0]) == 2  # long calls: the repeats asked for

@@ -8,8 +8,7 @@ import numpy as np
 import pytest
 
 from specshade import specular
-from specshade.bench import kernel_benchmark
-from specshade.bench import native
+from specshade.bench import kernel_benchmark, native
 from specshade.cli.report import _bench_table
 
 BIT_IDENTICAL = ("schlick", "pow2-schlick", "pow2-linear", "lut", "chebyshev")
@@ -24,8 +23,21 @@ needs_native = pytest.mark.skipif(
 @pytest.fixture(scope="module")
 def cosines():
     """4096 float32 cosines: the special values, then uniform ones in [-0.1, 1.1]."""
-    special = np.array([np.nan, -1.0, 2.0, 0.0, 1.0, -0.0, np.inf, -np.inf, 1e-40,
-                        np.nextafter(np.float32(1), np.float32(0))], dtype=np.float32)
+    special = np.array(
+        [
+            np.nan,
+            -1.0,
+            2.0,
+            0.0,
+            1.0,
+            -0.0,
+            np.inf,
+            -np.inf,
+            1e-40,
+            np.nextafter(np.float32(1), np.float32(0)),
+        ],
+        dtype=np.float32,
+    )
     rest = np.random.default_rng(7).uniform(-0.1, 1.1, 4096 - special.size)
     t = np.concatenate([special, rest.astype(np.float32)])
     assert t.size == 4096 and t.dtype == np.float32

@@ -26,7 +26,7 @@ def grid_cut_lobe(coefficients, squarings, x):
     bad = (base <= 0.0) | (np.diff(base, append=-np.inf) > 0.0)
     if bad.any():
         base = base.copy()
-        base[np.argmax(bad):] = 0.0
+        base[np.argmax(bad) :] = 0.0
     return base ** (2**squarings)
 
 
@@ -35,8 +35,14 @@ def independent_search(n: float, degree: int, squarings: int, criterion: str) ->
     if criterion == "relative":
         x = width * np.linspace(0.0, 1.0, 1500)
     else:
-        x = np.unique(np.concatenate([np.linspace(0.0, 1.0, 1500),
-                                      (1.0 - 1e-7 ** (1.0 / n)) * np.linspace(0, 1, 3000) ** 2]))
+        x = np.unique(
+            np.concatenate(
+                [
+                    np.linspace(0.0, 1.0, 1500),
+                    (1.0 - 1e-7 ** (1.0 / n)) * np.linspace(0, 1, 3000) ** 2,
+                ]
+            )
+        )
     y = (1.0 - x) ** n
     alpha, term, start = n / 2**squarings, 1.0, []
     for k in range(1, degree + 1):
@@ -47,22 +53,28 @@ def independent_search(n: float, degree: int, squarings: int, criterion: str) ->
         f = grid_cut_lobe(np.asarray(scaled) / width ** np.arange(1, degree + 1), squarings, x)
         return np.max(np.abs(f / y - 1.0)) if criterion == "relative" else np.max(np.abs(f - y))
 
-    result = optimize.minimize(worst, start, method="Nelder-Mead",
-                               options={"xatol": 1e-13, "fatol": 1e-16, "maxiter": 3000,
-                                        "adaptive": True})
+    result = optimize.minimize(
+        worst,
+        start,
+        method="Nelder-Mead",
+        options={"xatol": 1e-13, "fatol": 1e-16, "maxiter": 3000, "adaptive": True},
+    )
     return float(result.fun)
 
 
 def best_of_search(n: float, multiplications: int, criterion: str) -> float:
-    return min(independent_search(n, min(4, multiplications - j), j, criterion)
-               for j in range(0, multiplications))
+    return min(
+        independent_search(n, min(4, multiplications - j), j, criterion)
+        for j in range(0, multiplications)
+    )
 
 
 def claimed_error_checks_out(result) -> None:
     """The chosen formula, evaluated here from its parameters, has the error best states."""
     n = result.n
-    t = np.concatenate([1.0 - (1.0 - 0.6 ** (1.0 / n)) * np.linspace(0, 1, 20001),
-                        np.linspace(0.0, 1.0, 20001)])
+    t = np.concatenate(
+        [1.0 - (1.0 - 0.6 ** (1.0 / n)) * np.linspace(0, 1, 20001), np.linspace(0.0, 1.0, 20001)]
+    )
     f = specular(t, n, result.method, backend="numpy", **result.options)
     epicenter = t >= 0.6 ** (1.0 / n)
     relative = np.max(np.abs(f[epicenter] / t[epicenter] ** n - 1.0))
@@ -102,14 +114,18 @@ def test_result_reproduces_through_the_public_functions():
     t = np.linspace(0.0, 1.0, 1001)
     np.testing.assert_array_equal(
         specular(t, 100, method=result.method, **result.options),
-        specular(t, 100, result.method, **result.options))
+        specular(t, 100, result.method, **result.options),
+    )
     counts = operation_counts(result.method, 100, **result.options)
     assert {k: v for k, v in result.operation_counts.items() if k != "fmas"} == counts
-    assert result.params == specshade.fit(result.method, 100, **{
-        k: v for k, v in result.options.items() if k != "epicenter"}).params
+    assert (
+        result.params
+        == specshade.fit(
+            result.method, 100, **{k: v for k, v in result.options.items() if k != "epicenter"}
+        ).params
+    )
     assert result.considered[0]["error"] == result.error
-    assert [c["error"] for c in result.considered] == sorted(c["error"]
-                                                              for c in result.considered)
+    assert [c["error"] for c in result.considered] == sorted(c["error"] for c in result.considered)
     data = result.to_dict()
     assert data["method"] == result.method and data["operation_counts"]["fmas"] >= 0
 
@@ -131,15 +147,18 @@ def test_fmas_count_the_horner_steps():
     assert result.operation_counts["fmas"] == result.options["degree"]
 
 
-@pytest.mark.parametrize(("arguments", "words"), [
-    ({"max_multiplications": 0}, "no lobe formula fits max_multiplications = 0"),
-    ({"max_multiplications": -1}, r"max_multiplications = -1 must be an integer in \[0, 64\]"),
-    ({"max_multiplications": 2.5}, "max_multiplications = 2.5 must be an integer"),
-    ({"max_multiplications": True}, "max_multiplications = True must be an integer"),
-    ({"max_multiplications": 4, "max_divisions": None}, "max_divisions = None"),
-    ({"max_multiplications": 4, "criterion": "mean"}, "criterion = 'mean' must be one of"),
-    ({"max_multiplications": 4, "epicenter": 0.0}, "epicenter = 0.0 is outside"),
-])
+@pytest.mark.parametrize(
+    ("arguments", "words"),
+    [
+        ({"max_multiplications": 0}, "no lobe formula fits max_multiplications = 0"),
+        ({"max_multiplications": -1}, r"max_multiplications = -1 must be an integer in \[0, 64\]"),
+        ({"max_multiplications": 2.5}, "max_multiplications = 2.5 must be an integer"),
+        ({"max_multiplications": True}, "max_multiplications = True must be an integer"),
+        ({"max_multiplications": 4, "max_divisions": None}, "max_divisions = None"),
+        ({"max_multiplications": 4, "criterion": "mean"}, "criterion = 'mean' must be one of"),
+        ({"max_multiplications": 4, "epicenter": 0.0}, "epicenter = 0.0 is outside"),
+    ],
+)
 def test_bad_budgets_are_refused(arguments, words):
     with pytest.raises(ValueError, match=words):
         best(64, **arguments)

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 from scipy import optimize
 
+from conftest import epicenter_low
 from specshade.analysis import claims_wording, paper
 from specshade.analysis.claims import (
     CLAIM_IDS,
@@ -21,8 +22,6 @@ from specshade.analysis.claims import (
     transcendental_functions,
     write_claims_json,
 )
-
-from conftest import epicenter_low
 
 VERDICTS = {"reproduced", "differs", "cannot be checked"}
 REQUIRED_KEYS = {"id", "claim", "paper_value", "measured_value", "verdict", "detail"}
@@ -57,8 +56,9 @@ def independent_minimax(lobe, n: float, bracket) -> tuple[float, float]:
     def worst(p):
         return float(np.max(np.abs(lobe(t, p) / exact - 1.0)))
 
-    result = optimize.minimize_scalar(worst, bounds=bracket, method="bounded",
-                                      options={"xatol": 1e-12 * bracket[1]})
+    result = optimize.minimize_scalar(
+        worst, bounds=bracket, method="bounded", options={"xatol": 1e-12 * bracket[1]}
+    )
     return float(result.x), float(result.fun)
 
 
@@ -292,11 +292,20 @@ def test_formula3_verdict_turns_at_the_papers_bound():
 
 
 def _ratio_measurement(low: float, high: float) -> dict:
-    ratios = {"min": low, "min_at_n": 2, "max": high, "max_at_n": 256, "median": low,
-              "at_n": {}, "exact_n": []}
+    ratios = {
+        "min": low,
+        "min_at_n": 2,
+        "max": high,
+        "max_at_n": 256,
+        "median": low,
+        "at_n": {},
+        "exact_n": [],
+    }
     far = {**ratios, "min": 20.0, "max": 80.0}
-    return {"recorded": {"scaled-schlick": ratios, "pow2-schlick": far},
-            "supporting": {"schlick_at_n_high": 0.1}}
+    return {
+        "recorded": {"scaled-schlick": ratios, "pow2-schlick": far},
+        "supporting": {"schlick_at_n_high": 0.1},
+    }
 
 
 def test_ratio_verdict_follows_the_papers_band():
@@ -319,9 +328,13 @@ def test_max_a_verdict_follows_the_papers_max_a_and_multiplications():
                 f"operation_counts_a_{paper.MAX_A}": counts,
                 "operation_counts_default_policy_n_256": counts,
             },
-            "supporting": {"default_policy_max_squarings": 5, "first_n_at_max_a": 100,
-                           "default_policy_max_error": 0.001, "target_error": 1 / 255,
-                           "exponents": len(paper.PAPER_N)},
+            "supporting": {
+                "default_policy_max_squarings": 5,
+                "first_n_at_max_a": 100,
+                "default_policy_max_error": 0.001,
+                "target_error": 1 / 255,
+                "exponents": len(paper.PAPER_N),
+            },
         }
 
     six = paper.WORST_CASE_MULTIPLICATIONS

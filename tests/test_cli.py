@@ -152,8 +152,18 @@ def test_fit_json_matches_the_library():
 def test_fit_passes_typed_options_and_the_epicenter():
     result = json.loads(
         invoke(
-            "fit", "--method", "lut", "--n", "8", "--epicenter", "0.5",
-            "--option", "samples=64", "--option", "interpolation=nearest", "--json",
+            "fit",
+            "--method",
+            "lut",
+            "--n",
+            "8",
+            "--epicenter",
+            "0.5",
+            "--option",
+            "samples=64",
+            "--option",
+            "interpolation=nearest",
+            "--json",
         ).stdout
     )
     expected = specshade.fit("lut", 8, 0.5, samples=64, interpolation="nearest")
@@ -223,7 +233,11 @@ def test_tables_quick_regeneration_matches_fits_on_demand(tmp_path):
     for method, j, column in columns:
         for index, n in enumerate(tables["n"]):
             parameter, error = fit_on_demand(method, float(n), j, 0.6)
-            assert column["parameter"][index] == pytest.approx(parameter, rel=1e-12), (method, j, n)
+            assert column["parameter"][index] == pytest.approx(parameter, rel=1e-12), (
+                method,
+                j,
+                n,
+            )
             assert column["max_relative_error"][index] == pytest.approx(error, rel=1e-9, abs=1e-15)
     assert table_path().read_bytes() == shipped
 
@@ -322,8 +336,19 @@ def test_report_without_its_module_is_one_line(tmp_path, monkeypatch):
         (["fit", "--method", "lut", "--n", "2", "--option", "samples"], "malformed --option", 2),
         (["fit", "--method", "lut", "--n", "2", "--option", "=3"], "malformed --option", 2),
         (
-            ["fit", "--method", "lut", "--n", "2", "--option", "samples=8", "--option", "k=1",
-             "--option", "samples=9"],
+            [
+                "fit",
+                "--method",
+                "lut",
+                "--n",
+                "2",
+                "--option",
+                "samples=8",
+                "--option",
+                "k=1",
+                "--option",
+                "samples=9",
+            ],
             "more than once",
             2,
         ),
@@ -379,7 +404,17 @@ def _console_script() -> Path:
 
 def test_module_runs_as_a_process():
     completed = subprocess.run(
-        [sys.executable, "-m", "specshade.cli", "fit", "--method", "schlick", "--n", "1", "--json"],
+        [
+            sys.executable,
+            "-m",
+            "specshade.cli",
+            "fit",
+            "--method",
+            "schlick",
+            "--n",
+            "1",
+            "--json",
+        ],
         capture_output=True,
         text=True,
         timeout=120,

@@ -3,15 +3,14 @@
 from __future__ import annotations
 
 import json
-import subprocess
 import shutil
+import subprocess
 
 import numpy as np
 import pytest
 
 import specshade
 from specshade.fitting.family_tables import family_table_path
-
 from test_cli import assert_one_line_error, invoke, run_main
 
 
@@ -34,25 +33,33 @@ def test_best_json_holds_the_result_and_compiling_code(tmp_path):
     if shutil.which("cc") is None:
         return
     source = tmp_path / "lobe.c"
-    source.write_text(data["code"] + "\n#include <stdio.h>\nint main(void) { printf(\"%.9g\\n\","
-                      " spec_lobe(0.999f)); return 0; }\n")
+    source.write_text(
+        data["code"] + '\n#include <stdio.h>\nint main(void) { printf("%.9g\\n",'
+        " spec_lobe(0.999f)); return 0; }\n"
+    )
     binary = tmp_path / "lobe"
-    subprocess.run(["cc", "-std=c99", "-O2", "-ffp-contract=off", "-o", str(binary),
-                    str(source), "-lm"], check=True)
-    printed = float(subprocess.run([str(binary)], capture_output=True, text=True,
-                                   check=True).stdout)
+    subprocess.run(
+        ["cc", "-std=c99", "-O2", "-ffp-contract=off", "-o", str(binary), str(source), "-lm"],
+        check=True,
+    )
+    printed = float(
+        subprocess.run([str(binary)], capture_output=True, text=True, check=True).stdout
+    )
     expected = specshade.specular(np.float32(0.999), 256, result.method, **result.options)
     assert np.float32(printed) == expected
 
 
-@pytest.mark.parametrize(("arguments", "words"), [
-    (["--n", "64", "--max-mul", "0"], "no lobe formula fits"),
-    (["--n", "64", "--max-mul", "4", "--criterion", "median"], "criterion = 'median'"),
-    (["--n", "64", "--max-mul", "4", "--lang", "cuda"], "unknown language 'cuda'"),
-    (["--n", "2000", "--max-mul", "4"], "outside the supported range"),
-    (["--n", "64", "--max-mul", "-3"], "max_multiplications = -3"),
-    (["--n", "64", "--max-mul", "4", "--epicenter", "2"], "epicenter = 2.0 is outside"),
-])
+@pytest.mark.parametrize(
+    ("arguments", "words"),
+    [
+        (["--n", "64", "--max-mul", "0"], "no lobe formula fits"),
+        (["--n", "64", "--max-mul", "4", "--criterion", "median"], "criterion = 'median'"),
+        (["--n", "64", "--max-mul", "4", "--lang", "cuda"], "unknown language 'cuda'"),
+        (["--n", "2000", "--max-mul", "4"], "outside the supported range"),
+        (["--n", "64", "--max-mul", "-3"], "max_multiplications = -3"),
+        (["--n", "64", "--max-mul", "4", "--epicenter", "2"], "epicenter = 2.0 is outside"),
+    ],
+)
 def test_best_bad_arguments_give_one_line(arguments, words):
     status, _, stderr = run_main("best", *arguments)
     assert words in assert_one_line_error(status, stderr)
@@ -61,8 +68,9 @@ def test_best_bad_arguments_give_one_line(arguments, words):
 def test_tables_families_regenerates_a_short_file(tmp_path):
     shipped = family_table_path().read_bytes()
     out = tmp_path / "families.json"
-    stdout = invoke("tables", "--families", "--out", str(out), "--n-max", "1",
-                    "--jobs", "1").stdout
+    stdout = invoke(
+        "tables", "--families", "--out", str(out), "--n-max", "1", "--jobs", "1"
+    ).stdout
     assert str(out) in stdout
     tables = json.loads(out.read_text())
     assert tables["n"] == [1]
@@ -73,11 +81,14 @@ def test_tables_families_regenerates_a_short_file(tmp_path):
     assert family_table_path().read_bytes() == shipped
 
 
-@pytest.mark.parametrize(("arguments", "words"), [
-    (["--families", "--n-max", "3"], "short of n = 1024"),
-    (["--families", "--jobs", "0", "--n-max", "1", "--out", "x.json"], "--jobs 0"),
-    (["--n-max", "300", "--out", "x.json"], "--n-max 300"),
-])
+@pytest.mark.parametrize(
+    ("arguments", "words"),
+    [
+        (["--families", "--n-max", "3"], "short of n = 1024"),
+        (["--families", "--jobs", "0", "--n-max", "1", "--out", "x.json"], "--jobs 0"),
+        (["--n-max", "300", "--out", "x.json"], "--n-max 300"),
+    ],
+)
 def test_tables_families_bad_arguments(arguments, words):
     status, _, stderr = run_main("tables", *arguments)
     assert words in assert_one_line_error(status, stderr)

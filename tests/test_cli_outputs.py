@@ -77,29 +77,40 @@ def test_render_checks_every_argument_before_loading_the_scene(tmp_path, monkeyp
         raise AssertionError("the scene was loaded before the arguments were checked")
 
     monkeypatch.setattr(frame, "load_scene", load_scene)
-    line = fails_leaving_nothing(tmp_path, "render", "--scene", "torus", *args,
-                                 "--out", str(tmp_path / "x.png"))
+    line = fails_leaving_nothing(
+        tmp_path, "render", "--scene", "torus", *args, "--out", str(tmp_path / "x.png")
+    )
     assert "scene was loaded" not in line
 
 
 def test_render_refuses_a_path_under_a_file(tmp_path):
     (tmp_path / "file").write_text("x")
-    line = fails_leaving_nothing(tmp_path, "render", "--scene", "sphere", "--size", SIZE,
-                                 "--out", str(tmp_path / "file" / "x.png"))
+    line = fails_leaving_nothing(
+        tmp_path,
+        "render",
+        "--scene",
+        "sphere",
+        "--size",
+        SIZE,
+        "--out",
+        str(tmp_path / "file" / "x.png"),
+    )
     assert "file" in line
 
 
 def test_render_to_dev_null_works_and_dev_null_stays_a_device():
-    status, stdout, stderr = run_main("render", "--scene", "sphere", "--size", SIZE,
-                                      "--out", "/dev/null")
+    status, stdout, stderr = run_main(
+        "render", "--scene", "sphere", "--size", SIZE, "--out", "/dev/null"
+    )
     assert status == 0, stderr
     assert stat.S_ISCHR(os.stat("/dev/null").st_mode)
 
 
 @pytest.mark.skipif(not os.path.exists("/dev/full"), reason="no /dev/full")
 def test_render_to_dev_full_says_no_space_and_leaves_the_device():
-    status, _, stderr = run_main("render", "--scene", "sphere", "--size", SIZE,
-                                 "--out", "/dev/full")
+    status, _, stderr = run_main(
+        "render", "--scene", "sphere", "--size", SIZE, "--out", "/dev/full"
+    )
     line = assert_one_line_error(status, stderr, 1)
     assert "No space left on device" in line and "/dev/full" in line
     assert stat.S_ISCHR(os.stat("/dev/full").st_mode)
@@ -131,8 +142,12 @@ def test_render_through_a_symlink_replaces_the_file_it_points_at(tmp_path):
     ],
 )
 def test_compare_fails_leaving_no_folder(tmp_path, args, needle):
-    base = {"--scene": "sphere", "--methods": "exact", "--size": SIZE,
-            "--out": str(tmp_path / "new" / "c")}
+    base = {
+        "--scene": "sphere",
+        "--methods": "exact",
+        "--size": SIZE,
+        "--out": str(tmp_path / "new" / "c"),
+    }
     base.update(zip(args[::2], args[1::2]))
     argv = ["compare"] + [item for pair in base.items() for item in pair]
     assert needle in fails_leaving_nothing(tmp_path, *argv)
@@ -143,8 +158,18 @@ def test_compare_with_a_file_in_the_way_changes_no_file(tmp_path):
     out.mkdir()
     (out / "metrics.json").write_text("old metrics")
     (out / "contact_sheet.png").mkdir()  # a folder in the way of the sheet
-    line = fails_leaving_nothing(tmp_path, "compare", "--scene", "sphere", "--methods",
-                                 "exact", "--size", SIZE, "--out", str(out))
+    line = fails_leaving_nothing(
+        tmp_path,
+        "compare",
+        "--scene",
+        "sphere",
+        "--methods",
+        "exact",
+        "--size",
+        SIZE,
+        "--out",
+        str(out),
+    )
     assert "contact_sheet.png" in line and ".tmp" not in line
 
 
@@ -153,16 +178,18 @@ def test_compare_with_a_file_in_the_way_changes_no_file(tmp_path):
 
 def test_glsl_lut_with_its_table_path_blocked_writes_no_code(tmp_path):
     (tmp_path / "x.spec_lobe_table.npy").mkdir()
-    line = fails_leaving_nothing(tmp_path, "glsl", "--method", "lut", "--n", "64",
-                                 "--out", str(tmp_path / "x.glsl"))
+    line = fails_leaving_nothing(
+        tmp_path, "glsl", "--method", "lut", "--n", "64", "--out", str(tmp_path / "x.glsl")
+    )
     assert "x.spec_lobe_table.npy" in line
 
 
 def test_glsl_lut_with_its_table_path_blocked_keeps_the_old_code(tmp_path):
     (tmp_path / "x.glsl").write_text("// old code")
     (tmp_path / "x.spec_lobe_table.npy").mkdir()
-    fails_leaving_nothing(tmp_path, "glsl", "--method", "lut", "--n", "64",
-                          "--out", str(tmp_path / "x.glsl"))
+    fails_leaving_nothing(
+        tmp_path, "glsl", "--method", "lut", "--n", "64", "--out", str(tmp_path / "x.glsl")
+    )
 
 
 @pytest.mark.parametrize(
@@ -190,7 +217,8 @@ def test_glsl_lut_writes_code_and_table_into_a_new_folder(tmp_path):
     for sampler, table in lobe.textures.items():
         np.testing.assert_array_equal(np.load(out.parent / f"lut.{sampler}.npy"), table)
     assert sorted(p.name for p in out.parent.iterdir()) == [
-        "lut.glsl", *sorted(f"lut.{sampler}.npy" for sampler in lobe.textures)
+        "lut.glsl",
+        *sorted(f"lut.{sampler}.npy" for sampler in lobe.textures),
     ]
 
 
@@ -198,11 +226,13 @@ def test_glsl_lut_writes_code_and_table_into_a_new_folder(tmp_path):
 
 
 def test_tables_fail_leaving_no_file_and_no_folder(tmp_path):
-    fails_leaving_nothing(tmp_path, "tables", "--n-max", "0", "--out",
-                          str(tmp_path / "new" / "t.json"))
+    fails_leaving_nothing(
+        tmp_path, "tables", "--n-max", "0", "--out", str(tmp_path / "new" / "t.json")
+    )
     (tmp_path / "file").write_text("x")
-    fails_leaving_nothing(tmp_path, "tables", "--n-max", "2", "--out",
-                          str(tmp_path / "file" / "t.json"))
+    fails_leaving_nothing(
+        tmp_path, "tables", "--n-max", "2", "--out", str(tmp_path / "file" / "t.json")
+    )
     (tmp_path / "folder").mkdir()
     fails_leaving_nothing(tmp_path, "tables", "--n-max", "2", "--out", str(tmp_path / "folder"))
 

@@ -11,7 +11,6 @@ from PIL import Image
 
 from specshade.cli.common import parse_size
 from specshade.render import compare, render
-
 from test_cli import assert_one_line_error, invoke, run_main
 
 SIZE = "64x48"
@@ -32,8 +31,19 @@ def test_parse_size():
 
 def test_render_writes_the_library_image(tmp_path):
     out = tmp_path / "sphere.png"
-    result = invoke("render", "--scene", "sphere", "--method", "schlick", "--n", "16",
-                    "--size", SIZE, "--out", out)
+    result = invoke(
+        "render",
+        "--scene",
+        "sphere",
+        "--method",
+        "schlick",
+        "--n",
+        "16",
+        "--size",
+        SIZE,
+        "--out",
+        out,
+    )
     assert str(out) in result.output
     pixels = np.asarray(Image.open(out))
     expected = render("sphere", "schlick", 16, size=(64, 48)).srgb8
@@ -42,11 +52,36 @@ def test_render_writes_the_library_image(tmp_path):
 
 def test_render_passes_shading_cosine_and_options(tmp_path):
     out = tmp_path / "torus.png"
-    invoke("render", "--scene", "torus", "--method", "pow2-schlick", "--n", "100",
-           "--size", SIZE, "--shading", "gouraud", "--cosine", "reflected", "--normalize",
-           "--option", "squarings=2", "--out", out)
-    expected = render("torus", "pow2-schlick", 100, size=(64, 48), shading="gouraud",
-                      cosine="reflected", normalize=True, squarings=2).srgb8
+    invoke(
+        "render",
+        "--scene",
+        "torus",
+        "--method",
+        "pow2-schlick",
+        "--n",
+        "100",
+        "--size",
+        SIZE,
+        "--shading",
+        "gouraud",
+        "--cosine",
+        "reflected",
+        "--normalize",
+        "--option",
+        "squarings=2",
+        "--out",
+        out,
+    )
+    expected = render(
+        "torus",
+        "pow2-schlick",
+        100,
+        size=(64, 48),
+        shading="gouraud",
+        cosine="reflected",
+        normalize=True,
+        squarings=2,
+    ).srgb8
     np.testing.assert_array_equal(np.asarray(Image.open(out)), expected)
 
 
@@ -77,29 +112,52 @@ def test_render_bad_arguments(tmp_path, args, needle):
 
 
 def test_render_refuses_a_folder_as_output(tmp_path):
-    status, _, stderr = run_main("render", "--scene", "sphere", "--size", SIZE,
-                                 "--out", str(tmp_path))
+    status, _, stderr = run_main(
+        "render", "--scene", "sphere", "--size", SIZE, "--out", str(tmp_path)
+    )
     assert_one_line_error(status, stderr)
 
 
 def test_compare_json_matches_the_library(tmp_path):
     out = tmp_path / "cmp"
-    result = invoke("compare", "--scene", "sphere", "--methods", "schlick,pow2-schlick",
-                    "--n", "32", "--size", SIZE, "--out", out, "--json")
+    result = invoke(
+        "compare",
+        "--scene",
+        "sphere",
+        "--methods",
+        "schlick,pow2-schlick",
+        "--n",
+        "32",
+        "--size",
+        SIZE,
+        "--out",
+        out,
+        "--json",
+    )
     printed = json.loads(result.output)
     assert json.loads((out / "metrics.json").read_text()) == printed
     assert (out / "contact_sheet.png").stat().st_size > 0
     library = compare("sphere", ["schlick", "pow2-schlick"], 32, tmp_path / "lib", size=(64, 48))
     assert printed["methods"] == json.loads(json.dumps(library["methods"]))
     # Schlick's lobe is wider than t^n at n = 32: more light, so a visible difference.
-    assert printed["methods"]["schlick"]["max_abs_error"] > printed["methods"]["pow2-schlick"][
-        "max_abs_error"
-    ]
+    assert (
+        printed["methods"]["schlick"]["max_abs_error"]
+        > printed["methods"]["pow2-schlick"]["max_abs_error"]
+    )
 
 
 def test_compare_table(tmp_path):
-    result = invoke("compare", "--scene", "sphere", "--methods", "exact,lyon", "--size", SIZE,
-                    "--out", tmp_path / "c")
+    result = invoke(
+        "compare",
+        "--scene",
+        "sphere",
+        "--methods",
+        "exact,lyon",
+        "--size",
+        SIZE,
+        "--out",
+        tmp_path / "c",
+    )
     assert "lyon" in result.output and "SSIM" in result.output
 
 
@@ -113,8 +171,12 @@ def test_compare_table(tmp_path):
     ],
 )
 def test_compare_bad_arguments(tmp_path, args, needle):
-    base = {"--scene": "sphere", "--methods": "exact", "--size": SIZE,
-            "--out": str(tmp_path / "c")}
+    base = {
+        "--scene": "sphere",
+        "--methods": "exact",
+        "--size": SIZE,
+        "--out": str(tmp_path / "c"),
+    }
     for flag, value in zip(args[::2], args[1::2]):
         base[flag] = value
     argv = ["compare"] + [item for pair in base.items() for item in pair]
@@ -125,8 +187,17 @@ def test_compare_bad_arguments(tmp_path, args, needle):
 def test_compare_refuses_a_file_as_folder(tmp_path):
     existing = tmp_path / "file"
     existing.write_text("x")
-    status, _, stderr = run_main("compare", "--scene", "sphere", "--methods", "exact",
-                                 "--size", SIZE, "--out", str(existing))
+    status, _, stderr = run_main(
+        "compare",
+        "--scene",
+        "sphere",
+        "--methods",
+        "exact",
+        "--size",
+        SIZE,
+        "--out",
+        str(existing),
+    )
     assert_one_line_error(status, stderr)
     assert existing.read_text() == "x"
 
@@ -137,12 +208,12 @@ def test_compare_refuses_a_file_as_folder(tmp_path):
 def test_view_turns_the_camera(tmp_path):
     default, turned = tmp_path / "default.png", tmp_path / "turned.png"
     invoke("render", "--scene", "teapot", "--size", SIZE, "--out", default)
-    invoke("render", "--scene", "teapot", "--size", SIZE, "--view", "-1,0.2,0.3",
-           "--out", turned)
+    invoke("render", "--scene", "teapot", "--size", SIZE, "--view", "-1,0.2,0.3", "--out", turned)
     from specshade.render import load_scene
 
-    expected = render(load_scene("teapot", view_direction=(-1.0, 0.2, 0.3)), "pow2-schlick", 64,
-                      size=(64, 48)).srgb8
+    expected = render(
+        load_scene("teapot", view_direction=(-1.0, 0.2, 0.3)), "pow2-schlick", 64, size=(64, 48)
+    ).srgb8
     np.testing.assert_array_equal(np.asarray(Image.open(turned)), expected)
     assert not np.array_equal(np.asarray(Image.open(default)), expected)
 
@@ -151,8 +222,19 @@ def test_lights_replace_the_default_rig(tmp_path):
     from specshade.render import Light
 
     out = tmp_path / "lit.png"
-    invoke("render", "--scene", "torus", "--size", SIZE, "--light", "0,1,1", "--light",
-           "-1,0,0.5", "--out", out)
+    invoke(
+        "render",
+        "--scene",
+        "torus",
+        "--size",
+        SIZE,
+        "--light",
+        "0,1,1",
+        "--light",
+        "-1,0,0.5",
+        "--out",
+        out,
+    )
     lights = [Light.directional((0.0, 1.0, 1.0)), Light.directional((-1.0, 0.0, 0.5))]
     expected = render("torus", "pow2-schlick", 64, size=(64, 48), lights=lights).srgb8
     np.testing.assert_array_equal(np.asarray(Image.open(out)), expected)
@@ -171,8 +253,9 @@ def test_crease_angle_reaches_files_without_normals(tmp_path):
         out = tmp_path / f"cube-{angle}.png"
         invoke("render", "--scene", cube, "--size", SIZE, "--crease-angle", angle, "--out", out)
         images[angle] = np.asarray(Image.open(out))
-        expected = render(load_scene(cube, crease_angle=float(angle)), "pow2-schlick", 64,
-                          size=(64, 48)).srgb8
+        expected = render(
+            load_scene(cube, crease_angle=float(angle)), "pow2-schlick", 64, size=(64, 48)
+        ).srgb8
         np.testing.assert_array_equal(images[angle], expected)
     # Sharp edges (0 degrees) against one averaged normal per corner (180 degrees).
     assert not np.array_equal(images["0"], images["180"])
@@ -182,10 +265,25 @@ def test_compare_takes_the_view_options(tmp_path):
     from specshade.render import Light, load_scene
 
     out = tmp_path / "cmp"
-    result = invoke("compare", "--scene", "teapot", "--methods", "schlick", "--size", SIZE,
-                    "--view", "0.2,0.3,1", "--light", "0,1,0.2", "--out", out, "--json")
-    scene = load_scene("teapot", view_direction=(0.2, 0.3, 1.0),
-                       lights=[Light.directional((0.0, 1.0, 0.2))])
+    result = invoke(
+        "compare",
+        "--scene",
+        "teapot",
+        "--methods",
+        "schlick",
+        "--size",
+        SIZE,
+        "--view",
+        "0.2,0.3,1",
+        "--light",
+        "0,1,0.2",
+        "--out",
+        out,
+        "--json",
+    )
+    scene = load_scene(
+        "teapot", view_direction=(0.2, 0.3, 1.0), lights=[Light.directional((0.0, 1.0, 0.2))]
+    )
     library = compare(scene, ["schlick"], 64, tmp_path / "lib", size=(64, 48))
     assert json.loads(result.output)["methods"] == json.loads(json.dumps(library["methods"]))
 
@@ -232,8 +330,19 @@ def _require_gl():
 def test_render_with_the_gl_backend_matches_the_library(tmp_path):
     _require_gl()
     out = tmp_path / "gl.png"
-    invoke("render", "--scene", "sphere", "--backend", "gl", "--method", "schlick",
-           "--size", SIZE, "--out", out)
+    invoke(
+        "render",
+        "--scene",
+        "sphere",
+        "--backend",
+        "gl",
+        "--method",
+        "schlick",
+        "--size",
+        SIZE,
+        "--out",
+        out,
+    )
     expected = render("sphere", "schlick", 64, size=(64, 48), backend="gl").srgb8
     np.testing.assert_array_equal(np.asarray(Image.open(out)), expected)
     software = render("sphere", "schlick", 64, size=(64, 48)).srgb8.astype(int)

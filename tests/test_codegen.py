@@ -51,6 +51,7 @@ from specshade.codegen import (
     trace,
     trace_method,
 )
+from specshade.codegen.emit import emit, language_for
 from specshade.codegen.evaluate import (
     envelope,
     evaluate,
@@ -58,7 +59,6 @@ from specshade.codegen.evaluate import (
     ulp_distance,
     ulp_envelope,
 )
-from specshade.codegen.emit import emit, language_for
 from specshade.codegen.rewrite import fuse_multiply_add
 from specshade.codegen.trace import TRANSCENDENTAL
 from specshade.lobes import LobeMethod, Prepared
@@ -89,10 +89,31 @@ def cosines(count: int, seed: int = 2024) -> np.ndarray:
     one = np.float32(1.0)
     below_one = one - np.arange(1, 4097, dtype=np.float32) * np.float32(2.0**-24)
     special = np.array(
-        [0.0, -0.0, 1.0, np.nan, -np.nan, np.inf, -np.inf, -1.0, -1e-30, -1e-45, 1e-45,
-         1e-40, 2.0**-126, np.nextafter(np.float32(2.0**-126), np.float32(0)), 1e-38,
-         np.nextafter(one, np.float32(2)), 2.0, 1e30, np.finfo(np.float32).max, 0.5,
-         np.float32(0.5) - np.float32(2.0**-25), 1e-7, 1e-20],
+        [
+            0.0,
+            -0.0,
+            1.0,
+            np.nan,
+            -np.nan,
+            np.inf,
+            -np.inf,
+            -1.0,
+            -1e-30,
+            -1e-45,
+            1e-45,
+            1e-40,
+            2.0**-126,
+            np.nextafter(np.float32(2.0**-126), np.float32(0)),
+            1e-38,
+            np.nextafter(one, np.float32(2)),
+            2.0,
+            1e30,
+            np.finfo(np.float32).max,
+            0.5,
+            np.float32(0.5) - np.float32(2.0**-25),
+            1e-7,
+            1e-20,
+        ],
         dtype=np.float32,
     )
     rng = np.random.default_rng(seed)
@@ -286,12 +307,12 @@ def _build(sources: list[str], compiler: list[str], suffix: str, directory, prel
     library = directory / f"lobes{suffix}.so"
     run = subprocess.run(
         [*compiler, *C_FLAGS, "-shared", "-fPIC", "-o", str(library), str(path), "-lm"],
-        capture_output=True, text=True,
+        capture_output=True,
+        text=True,
     )
     assert run.returncode == 0, run.stderr[-4000:]
     loaded = ctypes.CDLL(str(library))
-    loaded.evaluate_lobe.argtypes = [ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p,
-                                     ctypes.c_long]
+    loaded.evaluate_lobe.argtypes = [ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_long]
 
     def call(which: int, t: np.ndarray) -> np.ndarray:
         t = np.ascontiguousarray(t, dtype=np.float32)
@@ -314,7 +335,8 @@ def _assert_inside(graph, got, expected, t, low, high, slack=0.0):
     assert outside.size == 0, (
         f"{graph.method} n={graph.n:g}: {outside.size} values outside the envelope, first at "
         f"t={t[outside[0]]!r}: {got[outside[0]]!r} not in [{low[outside[0]]!r}, "
-        f"{high[outside[0]]!r}] (numpy {expected[outside[0]]!r})")
+        f"{high[outside[0]]!r}] (numpy {expected[outside[0]]!r})"
+    )
 
 
 def _check_against(graph, got, expected, t) -> str:
@@ -326,7 +348,8 @@ def _check_against(graph, got, expected, t) -> str:
     mismatch = np.flatnonzero(differ)
     assert _has_transcendental(graph), (
         f"{graph.method} n={graph.n:g}: {mismatch.size} values differ, first at "
-        f"t={t[mismatch[0]]!r}: {got[mismatch[0]]!r} vs {expected[mismatch[0]]!r}")
+        f"t={t[mismatch[0]]!r}: {got[mismatch[0]]!r} vs {expected[mismatch[0]]!r}"
+    )
     # Elsewhere got is expected, which lies inside; the envelope is needed only here.
     t, got, expected = t[differ], got[differ], expected[differ]
     _assert_inside(graph, got, expected, t, *_c_envelope(graph, t))
@@ -352,8 +375,9 @@ def c_sources():
 def c_library(c_sources, tmp_path_factory):
     if not _has("cc"):
         pytest.skip("needs a C compiler (cc)")
-    return _build(c_sources, ["cc", "-std=c99", "-pedantic", "-x", "c"], ".c",
-                  tmp_path_factory.mktemp("c"))
+    return _build(
+        c_sources, ["cc", "-std=c99", "-pedantic", "-x", "c"], ".c", tmp_path_factory.mktemp("c")
+    )
 
 
 def test_c_matches_numpy(c_library):
@@ -364,16 +388,26 @@ def test_c_matches_numpy(c_library):
         agreement[(method, n)] = _check_against(graph, got, _reference(method, n), COSINES)
     print("\nC: " + "; ".join(f"{m} {n:g}: {a}" for (m, n), a in agreement.items()))
     exact_methods = {m for (m, n), a in agreement.items() if a == "bit-identical"}
-    assert {"schlick", "scaled-schlick", "pow2-schlick", "pow2-linear", "lyon", "chebyshev",
-            "lut"} <= exact_methods
+    assert {
+        "schlick",
+        "scaled-schlick",
+        "pow2-schlick",
+        "pow2-linear",
+        "lyon",
+        "chebyshev",
+        "lut",
+    } <= exact_methods
 
 
 @pytest.mark.skipif(not _has("g++"), reason="needs g++")
 def test_cpp_compiles_the_c_and_agrees_bit_for_bit(c_sources, c_library, tmp_path):
     cpp = _build(c_sources, ["g++", "-std=c++11", "-pedantic", "-x", "c++"], ".cpp", tmp_path)
     for k, case in enumerate(CASES):
-        np.testing.assert_array_equal(cpp(k, COSINES).view(np.uint32),
-                                      c_library(k, COSINES).view(np.uint32), err_msg=str(case))
+        np.testing.assert_array_equal(
+            cpp(k, COSINES).view(np.uint32),
+            c_library(k, COSINES).view(np.uint32),
+            err_msg=str(case),
+        )
 
 
 @pytest.mark.skipif(not _has("cc"), reason="needs cc")
@@ -391,16 +425,23 @@ def test_c_with_fma_matches_the_fused_graph(tmp_path):
 # GLSL and HLSL through glslang, SPIR-V through spirv-val.
 
 _GLSL_SHADER = {
-    "100": ("#version 100\nprecision highp float;\nvarying float v_t;\n",
-            "void main()\n{{\n    gl_FragColor = vec4({total});\n}}\n"),
-    "300 es": ("#version 300 es\nprecision highp float;\nin float v_t;\nout vec4 color;\n",
-               "void main()\n{{\n    color = vec4({total});\n}}\n"),
-    "330": ("#version 330 core\n#extension GL_ARB_separate_shader_objects : enable\n"
-            "layout(location = 0) in float v_t;\nlayout(location = 0) out vec4 color;\n",
-            "void main()\n{{\n    color = vec4({total});\n}}\n"),
-    "450": ("#version 450\nlayout(location = 0) in float v_t;\n"
-            "layout(location = 0) out vec4 color;\n",
-            "void main()\n{{\n    color = vec4({total});\n}}\n"),
+    "100": (
+        "#version 100\nprecision highp float;\nvarying float v_t;\n",
+        "void main()\n{{\n    gl_FragColor = vec4({total});\n}}\n",
+    ),
+    "300 es": (
+        "#version 300 es\nprecision highp float;\nin float v_t;\nout vec4 color;\n",
+        "void main()\n{{\n    color = vec4({total});\n}}\n",
+    ),
+    "330": (
+        "#version 330 core\n#extension GL_ARB_separate_shader_objects : enable\n"
+        "layout(location = 0) in float v_t;\nlayout(location = 0) out vec4 color;\n",
+        "void main()\n{{\n    color = vec4({total});\n}}\n",
+    ),
+    "450": (
+        "#version 450\nlayout(location = 0) in float v_t;\nlayout(location = 0) out vec4 color;\n",
+        "void main()\n{{\n    color = vec4({total});\n}}\n",
+    ),
 }
 # How each version is turned into SPIR-V (ES 1.00 and 3.00 cannot be).
 _SPIRV_TARGETS = {"330": [("-G", "opengl4.5")], "450": [("-V", "vulkan1.0"), ("-G", "opengl4.5")]}
@@ -426,9 +467,10 @@ def _glsl_shader(version: str, cases, fma=False, input_name="v_t") -> tuple[str,
     return head + "\n".join(functions) + main.format(total=" + ".join(calls)), len(calls)
 
 
-@pytest.mark.skipif(not _has("glslangValidator") or not _has("spirv-val"),
-                    reason="needs glslang-tools and spirv-tools (apt-get install glslang-tools "
-                    "spirv-tools)")
+@pytest.mark.skipif(
+    not _has("glslangValidator") or not _has("spirv-val"),
+    reason="needs glslang-tools and spirv-tools (apt-get install glslang-tools spirv-tools)",
+)
 @pytest.mark.parametrize("version", VERSIONS["glsl"])
 def test_glsl_compiles(version, tmp_path):
     shader, count = _glsl_shader(version, CASES)
@@ -439,7 +481,9 @@ def test_glsl_compiles(version, tmp_path):
     for flag, environment in _SPIRV_TARGETS.get(version, []):
         _run(["glslangValidator", flag, "-o", "lobes.spv", "lobes.frag"], tmp_path)
         _run(["spirv-val", "--target-env", environment, "lobes.spv"], tmp_path)
-        disassembly = _run(["spirv-dis", "lobes.spv"], tmp_path).stdout if _has("spirv-dis") else ""
+        disassembly = (
+            _run(["spirv-dis", "lobes.spv"], tmp_path).stdout if _has("spirv-dis") else ""
+        )
         if version == "450" and disassembly:
             assert "NoContraction" in disassembly  # 'precise': no fusing behind our back
     if version == "450":
@@ -449,19 +493,38 @@ def test_glsl_compiles(version, tmp_path):
         _run(["spirv-val", "fused.spv"], tmp_path)
 
 
-@pytest.mark.skipif(not _has("glslangValidator") or not _has("spirv-val"),
-                    reason="needs glslang-tools and spirv-tools")
+@pytest.mark.skipif(
+    not _has("glslangValidator") or not _has("spirv-val"),
+    reason="needs glslang-tools and spirv-tools",
+)
 @pytest.mark.parametrize("version", VERSIONS["hlsl"])
 @pytest.mark.parametrize("fma", [False, True])
 def test_hlsl_compiles_to_valid_spirv(version, fma, tmp_path):
-    functions = [_renamed(shader_source(method, n, language="hlsl", version=version, fma=fma), k)
-                 for k, (method, n) in enumerate(CASES)]
+    functions = [
+        _renamed(shader_source(method, n, language="hlsl", version=version, fma=fma), k)
+        for k, (method, n) in enumerate(CASES)
+    ]
     total = " + ".join(f"lobe_{k}(t)" for k in range(len(CASES)))
-    main = f"\nfloat4 main(float t : TEXCOORD0) : SV_Target\n{{\n    return float4({total}, " \
-           f"0.0f, 0.0f, 1.0f);\n}}\n"
+    main = (
+        f"\nfloat4 main(float t : TEXCOORD0) : SV_Target\n{{\n    return float4({total}, "
+        f"0.0f, 0.0f, 1.0f);\n}}\n"
+    )
     (tmp_path / "lobes.hlsl").write_text("\n".join(functions) + main)
-    _run(["glslangValidator", "-D", "-V", "-e", "main", "-S", "frag", "-o", "lobes.spv",
-          "lobes.hlsl"], tmp_path)
+    _run(
+        [
+            "glslangValidator",
+            "-D",
+            "-V",
+            "-e",
+            "main",
+            "-S",
+            "frag",
+            "-o",
+            "lobes.spv",
+            "lobes.hlsl",
+        ],
+        tmp_path,
+    )
     _run(["spirv-val", "lobes.spv"], tmp_path)
 
 
@@ -496,8 +559,13 @@ inline float clamp(float x, float low, float high) { return min(max(x, low), hig
 @pytest.mark.skipif(not _has("g++"), reason="needs g++")
 def test_metal_parses_as_cpp_and_runs_as_c(c_library, tmp_path):
     sources = [shader_source(method, n, language="metal") for method, n in CASES]
-    metal = _build(sources, ["g++", "-std=c++14", "-x", "c++"], ".metal.cpp", tmp_path,
-                   prelude=METAL_STAND_INS)
+    metal = _build(
+        sources,
+        ["g++", "-std=c++14", "-x", "c++"],
+        ".metal.cpp",
+        tmp_path,
+        prelude=METAL_STAND_INS,
+    )
     c = c_library
     for k, case in enumerate(CASES):
         # The same values as C's (max, min and clamp may differ only in the sign of 0).
@@ -552,8 +620,11 @@ def wgsl_error(node, value, operands):
         x, y = (np.asarray(v, dtype=np.float64) for v in operands)
         with np.errstate(all="ignore"):
             log2 = np.log2(x)
-            log_error = np.where((x >= 0.5) & (x <= 2.0), 2.0**-21, 3.0 * np.spacing(
-                np.abs(log2).astype(np.float32)).astype(np.float64))
+            log_error = np.where(
+                (x >= 0.5) & (x <= 2.0),
+                2.0**-21,
+                3.0 * np.spacing(np.abs(log2).astype(np.float32)).astype(np.float64),
+            )
             z = y * log2
             z_error = np.abs(y) * log_error + np.spacing(np.abs(z).astype(np.float32))
             relative = np.log(2.0) * z_error + (3.0 + 2.0 * np.abs(z)) * 2.0**-23
@@ -567,8 +638,10 @@ def wgpu_device():
     import os
 
     if not os.path.exists(LAVAPIPE_ICD) and "VK_ICD_FILENAMES" not in os.environ:
-        pytest.skip(f"no Vulkan driver: Mesa's lavapipe ({LAVAPIPE_ICD}) is missing "
-                    f"(apt-get install mesa-vulkan-drivers)")
+        pytest.skip(
+            f"no Vulkan driver: Mesa's lavapipe ({LAVAPIPE_ICD}) is missing "
+            f"(apt-get install mesa-vulkan-drivers)"
+        )
     adapter = wgpu.gpu.request_adapter_sync(power_preference="high-performance")
     if adapter is None:
         pytest.skip("wgpu found no adapter although a Vulkan driver is installed")
@@ -578,14 +651,18 @@ def wgpu_device():
 def _wgsl_run(wgpu, device, source: str, t: np.ndarray) -> np.ndarray:
     module = device.create_shader_module(code=source + _WGSL_MAIN)
     pipeline = device.create_compute_pipeline(
-        layout="auto", compute={"module": module, "entry_point": "main"})
+        layout="auto", compute={"module": module, "entry_point": "main"}
+    )
     usage = wgpu.BufferUsage
     inputs = device.create_buffer_with_data(data=t, usage=usage.STORAGE)
     outputs = device.create_buffer(size=t.nbytes, usage=usage.STORAGE | usage.COPY_SRC)
     group = device.create_bind_group(
         layout=pipeline.get_bind_group_layout(0),
-        entries=[{"binding": 0, "resource": {"buffer": inputs}},
-                 {"binding": 1, "resource": {"buffer": outputs}}])
+        entries=[
+            {"binding": 0, "resource": {"buffer": inputs}},
+            {"binding": 1, "resource": {"buffer": outputs}},
+        ],
+    )
     encoder = device.create_command_encoder()
     compute = encoder.begin_compute_pass()
     compute.set_pipeline(pipeline)
@@ -604,8 +681,11 @@ def _wgsl_envelope(graph, t):
     return envelope(graph, t, wgsl_error, uncertain)
 
 
-WGSL_CASES = [(method, n, {"samples": 128} if method == "lut" else {})
-              for method, n in CASES if n in (1, 7.5, 64, 256)]
+WGSL_CASES = [
+    (method, n, {"samples": 128} if method == "lut" else {})
+    for method, n in CASES
+    if n in (1, 7.5, 64, 256)
+]
 
 
 def test_wgsl_runs_on_lavapipe(wgpu_device):
@@ -624,10 +704,12 @@ def test_wgsl_runs_on_lavapipe(wgpu_device):
             continue
         # NaN t: WGSL may assume there is none; lavapipe does not, and gives 0 (checked here).
         t, got, expected = t[differ], got[differ], expected[differ]
-        _assert_inside(graph, got, expected, t, *_wgsl_envelope(graph, t),
-                       slack=WGSL_ROUNDING_SLACK)
+        _assert_inside(
+            graph, got, expected, t, *_wgsl_envelope(graph, t), slack=WGSL_ROUNDING_SLACK
+        )
         agreement[(method, n)] = _agreement(differ.mean(), got, expected) + (
-            f" [{time.perf_counter() - started:.1f} s]")
+            f" [{time.perf_counter() - started:.1f} s]"
+        )
     print("\nWGSL on lavapipe: " + "; ".join(f"{m} {n:g}: {a}" for (m, n), a in agreement.items()))
 
 
@@ -664,7 +746,8 @@ def toy_method(monkeypatch):
 def test_a_new_formula_compiles_everywhere(toy_method, tmp_path):
     sources = {
         (language, version): shader_source(toy_method, 3.0, language=language, version=version)
-        for language in LANGUAGES for version in VERSIONS[language]
+        for language in LANGUAGES
+        for version in VERSIONS[language]
     }
     assert all("spec_lobe" in source for source in sources.values())
     if _has("cc"):
@@ -674,22 +757,39 @@ def test_a_new_formula_compiles_everywhere(toy_method, tmp_path):
     if _has("glslangValidator") and _has("spirv-val"):
         for version in VERSIONS["glsl"]:
             head, main = _GLSL_SHADER[version]
-            shader = head + _renamed(sources[("glsl", version)], 0) + main.format(
-                total="lobe_0(v_t)")
+            shader = (
+                head + _renamed(sources[("glsl", version)], 0) + main.format(total="lobe_0(v_t)")
+            )
             path = tmp_path / f"toy{version.replace(' ', '')}.frag"
             path.write_text(shader)
             _run(["glslangValidator", path.name], tmp_path)
         hlsl = sources[("hlsl", "6_0")] + (
-            "\nfloat4 main(float t : TEXCOORD0) : SV_Target { return spec_lobe(t); }\n")
+            "\nfloat4 main(float t : TEXCOORD0) : SV_Target { return spec_lobe(t); }\n"
+        )
         (tmp_path / "toy.hlsl").write_text(hlsl)
-        _run(["glslangValidator", "-D", "-V", "-e", "main", "-S", "frag", "-o", "toy.spv",
-              "toy.hlsl"], tmp_path)
+        _run(
+            [
+                "glslangValidator",
+                "-D",
+                "-V",
+                "-e",
+                "main",
+                "-S",
+                "frag",
+                "-o",
+                "toy.spv",
+                "toy.hlsl",
+            ],
+            tmp_path,
+        )
         _run(["spirv-val", "toy.spv"], tmp_path)
     if _has("g++"):
         path = tmp_path / "toy.metal.cpp"
         path.write_text(METAL_STAND_INS + sources[("metal", None)])
-        _run(["g++", "-std=c++14", "-fsyntax-only", "-Wall", "-Werror", "-x", "c++",
-              path.name], tmp_path)
+        _run(
+            ["g++", "-std=c++14", "-fsyntax-only", "-Wall", "-Werror", "-x", "c++", path.name],
+            tmp_path,
+        )
 
 
 def test_wgsl_fma_and_a_new_formula_run_on_lavapipe(toy_method, wgpu_device):
@@ -706,8 +806,14 @@ def test_wgsl_fma_and_a_new_formula_run_on_lavapipe(toy_method, wgpu_device):
         expected = evaluate(graph, t)
         differ = got.view(np.uint32) != expected.view(np.uint32)
         if differ.any():
-            _assert_inside(graph, got[differ], expected[differ], t[differ],
-                           *_wgsl_envelope(graph, t[differ]), slack=WGSL_ROUNDING_SLACK)
+            _assert_inside(
+                graph,
+                got[differ],
+                expected[differ],
+                t[differ],
+                *_wgsl_envelope(graph, t[differ]),
+                slack=WGSL_ROUNDING_SLACK,
+            )
 
 
 def every_function_formula(t, scale):
@@ -721,8 +827,19 @@ def every_function_formula(t, scale):
 def test_every_operation_compiles_in_every_language(tmp_path):
     graph = trace(Prepared(every_function_formula, (0.5,), {}), method="every-function")
     used = {node.op for node in graph.nodes}
-    assert {"exp2", "log2", "rint", "arctan", "sin", "exp", "log", "square", "reciprocal",
-            "fmax", "fmin"} <= used
+    assert {
+        "exp2",
+        "log2",
+        "rint",
+        "arctan",
+        "sin",
+        "exp",
+        "log",
+        "square",
+        "reciprocal",
+        "fmax",
+        "fmin",
+    } <= used
     sources = {}
     for language in LANGUAGES:
         for version in VERSIONS[language]:
@@ -743,17 +860,38 @@ def test_every_operation_compiles_in_every_language(tmp_path):
         for version in ("300 es", "330", "450"):
             head, main = _GLSL_SHADER[version]
             path = tmp_path / f"every{version.replace(' ', '')}.frag"
-            path.write_text(head + _renamed(sources[("glsl", version)], 0)
-                            + main.format(total="lobe_0(v_t)"))
+            path.write_text(
+                head + _renamed(sources[("glsl", version)], 0) + main.format(total="lobe_0(v_t)")
+            )
             _run(["glslangValidator", path.name], tmp_path)
-        (tmp_path / "every.hlsl").write_text(sources[("hlsl", "6_0")] + (
-            "\nfloat4 main(float t : TEXCOORD0) : SV_Target { return spec_lobe(t); }\n"))
-        _run(["glslangValidator", "-D", "-V", "-e", "main", "-S", "frag", "-o", "every.spv",
-              "every.hlsl"], tmp_path)
+        (tmp_path / "every.hlsl").write_text(
+            sources[("hlsl", "6_0")]
+            + ("\nfloat4 main(float t : TEXCOORD0) : SV_Target { return spec_lobe(t); }\n")
+        )
+        _run(
+            [
+                "glslangValidator",
+                "-D",
+                "-V",
+                "-e",
+                "main",
+                "-S",
+                "frag",
+                "-o",
+                "every.spv",
+                "every.hlsl",
+            ],
+            tmp_path,
+        )
         _run(["spirv-val", "every.spv"], tmp_path)
     if _has("g++"):
-        metal = _build([sources[("metal", None)]], ["g++", "-std=c++14", "-x", "c++"],
-                       ".metal.cpp", tmp_path, prelude=METAL_STAND_INS)
+        metal = _build(
+            [sources[("metal", None)]],
+            ["g++", "-std=c++14", "-x", "c++"],
+            ".metal.cpp",
+            tmp_path,
+            prelude=METAL_STAND_INS,
+        )
         np.testing.assert_allclose(metal(0, t), expected, rtol=2e-6, atol=2e-7)
     try:
         import wgpu  # noqa: F401

@@ -30,10 +30,9 @@ import math
 import numpy as np
 import pytest
 
+from conftest import METHODS, describe_failures, exponents_for, special_value_arrays
 from specshade import compiled, get_method, specular
 from specshade.lobes import AUTO_NUMBA_MIN_SIZE, prepare
-
-from conftest import METHODS, describe_failures, exponents_for, special_value_arrays
 
 SAFETY = 2.0
 TRANSCENDENTAL_ULPS = 4
@@ -121,7 +120,9 @@ def _pow2_linear_bound(t, u, tau, slope, squarings, floor):
     base_error = product_error + u * np.abs(base)
     result = np.where(base < floor, 0.0, base) ** (2**squarings)
     bound = _powered(base, base_error, squarings, u, result)
-    return np.where(_flushed(base, base_error, floor), bound + (floor + base_error) ** (2**squarings), bound)
+    return np.where(
+        _flushed(base, base_error, floor), bound + (floor + base_error) ** (2**squarings), bound
+    )
 
 
 def _quotient(t, u, c):
@@ -139,7 +140,9 @@ def _schlick_bound(t, u, tau, c):
 def _pow2_schlick_bound(t, u, tau, c, squarings, floor):
     q, q_error = _quotient(t, u, c)
     bound = _powered(q, q_error, squarings, u, np.where(q < floor, 0.0, q) ** (2**squarings))
-    return np.where(_flushed(q, q_error, floor), bound + (floor + q_error) ** (2**squarings), bound)
+    return np.where(
+        _flushed(q, q_error, floor), bound + (floor + q_error) ** (2**squarings), bound
+    )
 
 
 def _power_angle_bound(t, u, tau, scale, squarings, floor):
@@ -148,7 +151,9 @@ def _power_angle_bound(t, u, tau, scale, squarings, floor):
     c = np.cos(angle)
     c_error = np.sin(angle) * angle_error + tau * np.abs(c) + tau
     bound = _powered(c, c_error, squarings, u, np.where(c < floor, 0.0, c) ** (2**squarings))
-    return np.where(_flushed(c, c_error, floor), bound + (floor + c_error) ** (2**squarings), bound)
+    return np.where(
+        _flushed(c, c_error, floor), bound + (floor + c_error) ** (2**squarings), bound
+    )
 
 
 def _kuijk_blake_bound(t, u, tau, a, inner, outer, b):
@@ -211,8 +216,9 @@ def _cut_and_flush(x, u, cut, base, base_error, squarings, floor):
     near_cut = np.abs(x - cut) <= 4 * u * (cut + x)
     whole = (np.abs(base) + base_error) ** (2**squarings)
     bound = np.where(near_cut, bound + whole, bound)
-    return np.where(_flushed(live, base_error, floor),
-                    bound + (floor + base_error) ** (2**squarings), bound)
+    return np.where(
+        _flushed(live, base_error, floor), bound + (floor + base_error) ** (2**squarings), bound
+    )
 
 
 def _pow2_poly_bound(t, u, tau, coefficients, cut, squarings, floor):
@@ -332,7 +338,12 @@ def test_numba_agrees_with_numpy(case, dtype):
 # the kernel runs the very float32 operations of the numpy path, in the same order (the
 # coefficients of a polynomial too: the kernel takes them as a float32 array).
 WORKING_PRECISION = (
-    "schlick", "scaled-schlick", "pow2-schlick", "pow2-linear", "lyon", "chebyshev"
+    "schlick",
+    "scaled-schlick",
+    "pow2-schlick",
+    "pow2-linear",
+    "lyon",
+    "chebyshev",
 )
 
 
@@ -350,8 +361,9 @@ def test_float32_numba_is_numpy_float32_bit_for_bit(method):
 def test_float32_kernel_computes_in_float32():
     # The compiled kernel's signature shows the working precision of its constants.
     prepared = prepare("pow2-schlick", 64, squarings=3)
-    specular(np.linspace(0, 1, 16, dtype=np.float32), 64, "pow2-schlick", backend="numba",
-             squarings=3)
+    specular(
+        np.linspace(0, 1, 16, dtype=np.float32), 64, "pow2-schlick", backend="numba", squarings=3
+    )
     kernel = compiled.kernel_for(prepared.formula, 3, compiled.integer_literals(prepared.args))
     signatures = [str(signature) for signature in kernel.signatures]
     assert any("float32, float32, float32, int64, float32" in s for s in signatures), signatures
@@ -423,7 +435,7 @@ def test_one_kernel_per_number_of_squarings():
     assert compiled.kernel_for(also_three.formula, 2, ((1, 3),)) is kernel
     assert compiled.kernel_for(five.formula, 2, compiled.integer_literals(five.args)) is not kernel
     t = np.linspace(0.0, 1.0, 1001)
-    for prepared, n in ((three, 100), (also_three, 37), (five, 100)):
+    for prepared, _ in ((three, 100), (also_three, 37), (five, 100)):
         np.testing.assert_allclose(
             compiled.evaluate(prepared, t),
             prepared.formula(t, *prepared.args),
@@ -565,7 +577,10 @@ def test_concurrent_calls_are_safe_on_every_threading_layer(layer, tmp_path):
     script.write_text(_CONCURRENT_SCRIPT)
     environment = {**os.environ, "NUMBA_THREADING_LAYER": layer, "NUMBA_NUM_THREADS": "4"}
     result = subprocess.run(
-        [sys.executable, str(script), layer], capture_output=True, text=True, timeout=900,
+        [sys.executable, str(script), layer],
+        capture_output=True,
+        text=True,
+        timeout=900,
         env=environment,
     )
     assert result.returncode == 0, (result.returncode, result.stdout, result.stderr[-3000:])

@@ -58,10 +58,12 @@ def test_records_promise_monotone_lobes(method):
 def test_pow2_poly_is_its_printed_formula(n):
     t = np.linspace(0.0, 1.0, 401)
     params = specshade.fit("pow2-poly", n, degree=2, squarings=2).params
-    expected = [float(mp_lobe(params["coefficients"], 2, params["cut"], mpmath.mpf(1) - x))
-                for x in t]
-    np.testing.assert_allclose(specular(t, n, "pow2-poly", degree=2, squarings=2), expected,
-                               rtol=1e-12, atol=1e-300)
+    expected = [
+        float(mp_lobe(params["coefficients"], 2, params["cut"], mpmath.mpf(1) - x)) for x in t
+    ]
+    np.testing.assert_allclose(
+        specular(t, n, "pow2-poly", degree=2, squarings=2), expected, rtol=1e-12, atol=1e-300
+    )
 
 
 def test_pow2_rational_is_its_printed_formula():
@@ -71,20 +73,30 @@ def test_pow2_rational_is_its_printed_formula():
     x = 1.0 - t
     ratio = (1 + p[0] * x + p[1] * x**2) / (1 + q[0] * x)
     expected = np.where(x < params["cut"], np.maximum(ratio, 0.0), 0.0) ** 8
-    np.testing.assert_allclose(specular(t, 64, "pow2-rational", numerator_degree=2,
-                                        squarings=3), expected, rtol=1e-12, atol=1e-300)
+    np.testing.assert_allclose(
+        specular(t, 64, "pow2-rational", numerator_degree=2, squarings=3),
+        expected,
+        rtol=1e-12,
+        atol=1e-300,
+    )
 
 
 def test_spherical_gaussian_is_exp2():
     t = np.linspace(0.0, 1.0, 101)
-    np.testing.assert_allclose(specular(t, 64, "spherical-gaussian", rate=90.0),
-                               2.0 ** (90.0 * (t - 1.0)), rtol=1e-14)
+    np.testing.assert_allclose(
+        specular(t, 64, "spherical-gaussian", rate=90.0), 2.0 ** (90.0 * (t - 1.0)), rtol=1e-14
+    )
 
 
-CASES = [("pow2-poly", {}), ("pow2-poly", {"degree": 1, "criterion": "absolute"}),
-         ("pow2-poly", {"degree": 4, "squarings": 0}),
-         ("pow2-rational", {}), ("pow2-rational", {"denominator_degree": 2}),
-         ("spherical-gaussian", {}), ("spherical-gaussian", {"criterion": "absolute"})]
+CASES = [
+    ("pow2-poly", {}),
+    ("pow2-poly", {"degree": 1, "criterion": "absolute"}),
+    ("pow2-poly", {"degree": 4, "squarings": 0}),
+    ("pow2-rational", {}),
+    ("pow2-rational", {"denominator_degree": 2}),
+    ("spherical-gaussian", {}),
+    ("spherical-gaussian", {"criterion": "absolute"}),
+]
 
 
 @pytest.mark.parametrize(("method", "options"), CASES)
@@ -95,41 +107,53 @@ def test_lobes_are_monotone_peak_at_one_and_agree_across_backends(method, option
     assert y[-1] == 1.0 and np.all(y <= 1.0) and np.all(y >= 0.0)
     assert np.all(np.diff(y) >= -1e-12), "the lobe rises as t falls"
     t32 = t.astype(np.float32)
-    np.testing.assert_allclose(specular(t32, n, method, backend="numba", **options),
-                               specular(t32, n, method, backend="numpy", **options),
-                               atol=2e-7, rtol=0)
+    np.testing.assert_allclose(
+        specular(t32, n, method, backend="numba", **options),
+        specular(t32, n, method, backend="numpy", **options),
+        atol=2e-7,
+        rtol=0,
+    )
 
 
 def test_operation_counts_are_the_budgets():
     assert operation_counts("pow2-poly", 256, degree=3, squarings=1)["multiplications"] == 4
     counts = operation_counts("pow2-poly", 256, degree=2, squarings=3, criterion="absolute")
-    assert (counts["multiplications"], counts["divisions"], counts["transcendentals"]) == (
-        5, 0, 0)
-    counts = operation_counts("pow2-rational", 64, numerator_degree=1, denominator_degree=2,
-                              squarings=2)
+    assert (counts["multiplications"], counts["divisions"], counts["transcendentals"]) == (5, 0, 0)
+    counts = operation_counts(
+        "pow2-rational", 64, numerator_degree=1, denominator_degree=2, squarings=2
+    )
     assert (counts["multiplications"], counts["divisions"]) == (5, 1)
     counts = operation_counts("spherical-gaussian", 64)
-    assert (counts["multiplications"], counts["transcendentals"], counts["divisions"]) == (
-        1, 1, 0)
+    assert (counts["multiplications"], counts["transcendentals"], counts["divisions"]) == (1, 1, 0)
 
 
-@pytest.mark.parametrize(("method", "options", "words"), [
-    ("pow2-poly", {"degree": 0}, r"degree = 0 is outside \[1, 4\]"),
-    ("pow2-poly", {"degree": 5}, r"degree = 5 is outside \[1, 4\]"),
-    ("pow2-poly", {"degree": 2.5}, r"degree = 2.5 must be an integer in \[1, 4\]"),
-    ("pow2-poly", {"squarings": 11}, r"squarings = 11 is outside \[0, 10\]"),
-    ("pow2-poly", {"squarings": True}, r"squarings = True must be an integer"),
-    ("pow2-poly", {"criterion": "max"}, r"criterion = 'max' must be one of 'relative', 'absolute'"),
-    ("pow2-poly", {"epicenter": 1.0}, r"epicenter = 1.0 is outside"),
-    ("pow2-rational", {"numerator_degree": 2, "denominator_degree": 2},
-     r"must be one of \(1, 1\), \(2, 1\), \(1, 2\)"),
-    ("pow2-rational", {"numerator_degree": 3}, r"numerator_degree = 3 is outside \[1, 2\]"),
-    ("pow2-rational", {"squarings": -1}, r"squarings = -1 is outside"),
-    ("spherical-gaussian", {"rate": 0.0}, r"rate = 0.0 must be finite and in \[1e-06, 1e"),
-    ("spherical-gaussian", {"rate": float("nan")}, r"rate = nan must be finite"),
-    ("spherical-gaussian", {"rate": "fast"}, r"rate = 'fast' must be a real number"),
-    ("spherical-gaussian", {"criterion": None}, r"criterion = None must be one of"),
-])
+@pytest.mark.parametrize(
+    ("method", "options", "words"),
+    [
+        ("pow2-poly", {"degree": 0}, r"degree = 0 is outside \[1, 4\]"),
+        ("pow2-poly", {"degree": 5}, r"degree = 5 is outside \[1, 4\]"),
+        ("pow2-poly", {"degree": 2.5}, r"degree = 2.5 must be an integer in \[1, 4\]"),
+        ("pow2-poly", {"squarings": 11}, r"squarings = 11 is outside \[0, 10\]"),
+        ("pow2-poly", {"squarings": True}, r"squarings = True must be an integer"),
+        (
+            "pow2-poly",
+            {"criterion": "max"},
+            r"criterion = 'max' must be one of 'relative', 'absolute'",
+        ),
+        ("pow2-poly", {"epicenter": 1.0}, r"epicenter = 1.0 is outside"),
+        (
+            "pow2-rational",
+            {"numerator_degree": 2, "denominator_degree": 2},
+            r"must be one of \(1, 1\), \(2, 1\), \(1, 2\)",
+        ),
+        ("pow2-rational", {"numerator_degree": 3}, r"numerator_degree = 3 is outside \[1, 2\]"),
+        ("pow2-rational", {"squarings": -1}, r"squarings = -1 is outside"),
+        ("spherical-gaussian", {"rate": 0.0}, r"rate = 0.0 must be finite and in \[1e-06, 1e"),
+        ("spherical-gaussian", {"rate": float("nan")}, r"rate = nan must be finite"),
+        ("spherical-gaussian", {"rate": "fast"}, r"rate = 'fast' must be a real number"),
+        ("spherical-gaussian", {"criterion": None}, r"criterion = None must be one of"),
+    ],
+)
 def test_bad_options_are_refused_by_name(method, options, words):
     with pytest.raises(ValueError, match=words):
         specular(0.5, 8, method, **options)
@@ -192,8 +216,9 @@ def test_spherical_gaussian_absolute_matches_a_brute_force_search():
     def worst(rate):
         return np.max(np.abs(2.0 ** (rate * (t - 1.0)) - t**n))
 
-    search = optimize.minimize_scalar(worst, bounds=(100.0, 200.0), method="bounded",
-                                      options={"xatol": 1e-10})
+    search = optimize.minimize_scalar(
+        worst, bounds=(100.0, 200.0), method="bounded", options={"xatol": 1e-10}
+    )
     fit = fit_family("spherical-gaussian", n, (), 0, "absolute")
     assert fit.error == pytest.approx(search.fun, rel=2e-3)
     assert fit.error <= search.fun * (1 + 1e-6)
@@ -205,8 +230,9 @@ def test_relative_fits_equioscillate(degree, squarings):
     fit = fit_family("pow2-poly", n, (degree,), squarings, "relative")
     errors = mp_signed_errors(fit.coefficients, squarings, fit.cut, n)
     size = np.abs(errors)
-    peaks = [i for i in range(1, errors.size - 1) if size[i] >= size[i - 1] and
-             size[i] >= size[i + 1]] + [errors.size - 1]
+    peaks = [
+        i for i in range(1, errors.size - 1) if size[i] >= size[i - 1] and size[i] >= size[i + 1]
+    ] + [errors.size - 1]
     peaks = [i for i in peaks if size[i] > 0.5 * size.max()]
     assert len(peaks) == degree + 1  # Chebyshev's alternation: d free coefficients
     assert np.all(np.sign(errors[peaks][1:]) == -np.sign(errors[peaks][:-1]))
@@ -227,8 +253,12 @@ def test_rational_fit_beats_schlick_and_cannot_be_polished():
         return np.max(np.abs(((1 + p * x) / (1 + q * x)) ** 32 / (1 - x) ** n - 1))
 
     start = np.array(fit.coefficients) * width
-    polished = optimize.minimize(worst, start, method="Nelder-Mead",
-                                 options={"xatol": 1e-14, "fatol": 1e-18, "maxiter": 2000})
+    polished = optimize.minimize(
+        worst,
+        start,
+        method="Nelder-Mead",
+        options={"xatol": 1e-14, "fatol": 1e-18, "maxiter": 2000},
+    )
     assert polished.fun >= fit.error * (1 - 1e-4)
 
 
@@ -245,8 +275,7 @@ def test_fits_are_reproducible():
 def test_absolute_fit_is_eight_bit_lossless_at_five_multiplications():
     fit = fit_family("pow2-poly", 256.0, (3,), 2, "absolute")
     t = np.concatenate([np.linspace(0.0, 1.0, 20001), 1 - np.linspace(0, 0.1, 20001) ** 2])
-    f = specular(t, 256, "pow2-poly", degree=3, squarings=2, criterion="absolute",
-                 backend="numpy")
+    f = specular(t, 256, "pow2-poly", degree=3, squarings=2, criterion="absolute", backend="numpy")
     assert np.max(np.abs(f - t**256)) <= fit.error * (1 + 1e-9) <= 0.5 / 255
 
 

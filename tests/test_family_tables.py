@@ -71,16 +71,16 @@ def test_stored_errors_are_those_of_the_stored_coefficients(column):
     for n in SPOT_N[1:3]:
         fit = tabulated(family, n, degrees, squarings, criterion)
         points = 1200 if criterion == "relative" else 3000
-        measured = mp_error(family, fit.coefficients, squarings, fit.cut, n, criterion,
-                            points)
+        measured = mp_error(family, fit.coefficients, squarings, fit.cut, n, criterion, points)
         # The stored error is refined between grid points: at least the grid's, and close
         # (absolute errors peak sharply at the cut, which a plain grid brackets less well).
         assert measured <= fit.error * (1 + 1e-9)
         assert measured >= fit.error * (1 - (2e-3 if criterion == "relative" else 1e-2))
 
 
-@pytest.mark.parametrize("column", [c for c in table_columns() if c[0] == "pow2-poly"],
-                         ids=lambda c: column_key(*c))
+@pytest.mark.parametrize(
+    "column", [c for c in table_columns() if c[0] == "pow2-poly"], ids=lambda c: column_key(*c)
+)
 def test_a_search_from_the_stored_row_finds_nothing_better(column):
     family, (degree,), squarings, criterion = column
     n = 300
@@ -89,8 +89,11 @@ def test_a_search_from_the_stored_row_finds_nothing_better(column):
     if criterion == "relative":
         x = width * np.linspace(0.0, 1.0, 2000)
     else:
-        x = np.unique(np.concatenate([np.linspace(0, 1, 1000),
-                                      (1 - 1e-7 ** (1 / n)) * np.linspace(0, 1, 3000) ** 2]))
+        x = np.unique(
+            np.concatenate(
+                [np.linspace(0, 1, 1000), (1 - 1e-7 ** (1 / n)) * np.linspace(0, 1, 3000) ** 2]
+            )
+        )
     y = (1 - x) ** n
     powers = width ** np.arange(1, degree + 1)
 
@@ -100,13 +103,17 @@ def test_a_search_from_the_stored_row_finds_nothing_better(column):
         bad = (base <= 0) | (np.diff(base, append=-np.inf) > 0)
         if bad.any():
             base = base.copy()
-            base[np.argmax(bad):] = 0.0
+            base[np.argmax(bad) :] = 0.0
         f = base ** (2**squarings)
         return np.max(np.abs(f / y - 1)) if criterion == "relative" else np.max(np.abs(f - y))
 
     start = np.array(fit.coefficients) * powers
-    found = optimize.minimize(worst, start, method="Nelder-Mead",
-                              options={"xatol": 1e-14, "fatol": 1e-18, "maxiter": 1500})
+    found = optimize.minimize(
+        worst,
+        start,
+        method="Nelder-Mead",
+        options={"xatol": 1e-14, "fatol": 1e-18, "maxiter": 1500},
+    )
     # Relative fits are smooth minimax problems, solved to 1e-5. Under the absolute
     # criterion the cut at the base's turn makes the error jump, the problem is non-smooth,
     # and the fit can stop in a local minimum: up to 4 % above what this search finds

@@ -87,9 +87,7 @@ def test_created_folders_follow_the_umask(tmp_path, umask):
 # --------------------------------------------------------------------------- atomicity
 
 
-def test_the_file_and_its_folder_reach_the_disk_before_and_after_the_rename(
-    tmp_path, monkeypatch
-):
+def test_the_file_and_its_folder_reach_the_disk_before_and_after_the_rename(tmp_path, monkeypatch):
     synced, renamed = [], []
     real_fsync, real_replace = os.fsync, os.replace
 
@@ -186,8 +184,12 @@ def test_write_together_refuses_before_writing_anything(tmp_path):
     first = tmp_path / "code.glsl"
     (tmp_path / "table.npy").mkdir()
     with pytest.raises(IsADirectoryError):
-        write_together([(first, lambda file: file.write(b"code")),
-                        (tmp_path / "table.npy", lambda file: file.write(b"table"))])
+        write_together(
+            [
+                (first, lambda file: file.write(b"code")),
+                (tmp_path / "table.npy", lambda file: file.write(b"table")),
+            ]
+        )
     assert not first.exists() and leftovers(tmp_path) == []
 
 
@@ -282,8 +284,12 @@ def test_dev_stdout_writes_into_the_pipe_it_names():
     import sys
 
     code = "from specshade._files import write_text; write_text('/dev/stdout', 'through')"
-    result = subprocess.run([sys.executable, "-c", code], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, timeout=120)
+    result = subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert result.returncode == 0, result.stderr
     assert result.stdout == "through"
 
@@ -412,7 +418,9 @@ def test_every_library_output_follows_the_umask(tmp_path, umask):
     write_tables({"n": [1, 2]}, out / "tables" / "tables.json")
     write_bench_json({"kernels": {"size": np.int64(4)}}, out / "bench" / "bench.json")
     assert {p.name for p in (out / "compare").iterdir()} == {
-        "contact_sheet.png", "metrics.json", "schlick.png"
+        "contact_sheet.png",
+        "metrics.json",
+        "schlick.png",
     }
     assert_umask_modes(out, umask)
 
@@ -432,8 +440,9 @@ def test_the_report_files_follow_the_umask(tmp_path, umask, monkeypatch):
         context.advance("small")
         return report.Section("small", "Small", '<img src="small.png">')
 
-    monkeypatch.setattr(report, "STANDARD_SECTIONS", (report.SectionBuilder("small", 1,
-                                                                             build_small),))
+    monkeypatch.setattr(
+        report, "STANDARD_SECTIONS", (report.SectionBuilder("small", 1, build_small),)
+    )
     index = report.write_report(tmp_path / "report")
     assert {p.name for p in index.parent.iterdir()} == {"index.html", "small.png", "small.json"}
     assert_umask_modes(tmp_path / "report", umask)
@@ -444,8 +453,18 @@ def test_every_command_output_follows_the_umask(tmp_path, umask):
 
     commands = [
         ["render", "--scene", "sphere", "--size", "8x6", "--out", tmp_path / "r" / "s.png"],
-        ["compare", "--scene", "sphere", "--methods", "exact", "--size", "8x8", "--out",
-         tmp_path / "c", "--save-images"],
+        [
+            "compare",
+            "--scene",
+            "sphere",
+            "--methods",
+            "exact",
+            "--size",
+            "8x8",
+            "--out",
+            tmp_path / "c",
+            "--save-images",
+        ],
         ["glsl", "--method", "lut", "--n", "8", "--out", tmp_path / "g" / "lut.glsl"],
         ["tables", "--n-max", "1", "--out", tmp_path / "t" / "tables.json"],
     ]
@@ -453,8 +472,13 @@ def test_every_command_output_follows_the_umask(tmp_path, umask):
         status, _, stderr = run_main(*argv)
         assert status == 0, (argv, stderr)
     assert sorted(str(p.relative_to(tmp_path)) for p in tmp_path.rglob("*.*")) == [
-        "c/contact_sheet.png", "c/exact.png", "c/metrics.json", "g/lut.glsl",
-        "g/lut.spec_lobe_table.npy", "r/s.png", "t/tables.json",
+        "c/contact_sheet.png",
+        "c/exact.png",
+        "c/metrics.json",
+        "g/lut.glsl",
+        "g/lut.spec_lobe_table.npy",
+        "r/s.png",
+        "t/tables.json",
     ]
     for child in tmp_path.iterdir():  # tmp_path itself is made by pytest
         assert_umask_modes(child, umask)
@@ -494,8 +518,12 @@ def test_two_processes_writing_the_same_folder_both_succeed(tmp_path):
 
     out, start = tmp_path / "out", tmp_path / "start"
     processes = [
-        subprocess.Popen([sys.executable, "-c", CONCURRENT_WRITER, str(out), str(start), str(me)],
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        subprocess.Popen(
+            [sys.executable, "-c", CONCURRENT_WRITER, str(out), str(start), str(me)],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
         for me in (1, 2)
     ]
     time.sleep(0.5)
@@ -504,7 +532,11 @@ def test_two_processes_writing_the_same_folder_both_succeed(tmp_path):
     for process, (_, stderr) in zip(processes, results):
         assert process.returncode == 0, stderr
     assert sorted(p.name for p in out.iterdir()) == [
-        "bench.json", "claims.json", "figure.png", "image.png", "tables.json"
+        "bench.json",
+        "claims.json",
+        "figure.png",
+        "image.png",
+        "tables.json",
     ]
     # Each file is one writer's whole file.
     assert json.loads((out / "bench.json").read_text())["writer"] in (1, 2)

@@ -15,12 +15,11 @@ import numpy as np
 import pytest
 from scipy import optimize
 
+from conftest import METHODS, epicenter_low, exponents_for
 from specshade import FitResult, fit, get_method, specular
 from specshade.fitting import error_extrema, is_monotonic
 from specshade.fitting.minimax import relative_error, solve_minimax, theta_of
 from specshade.lobes import Prepared, prepare
-
-from conftest import METHODS, epicenter_low, exponents_for
 
 # "Right to 4 significant digits."
 SIGNIFICANT = 5e-5

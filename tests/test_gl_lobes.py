@@ -37,12 +37,11 @@ import os
 import numpy as np
 import pytest
 
+from conftest import METHODS, RUNTIME_N_METHODS, describe_failures, exponents_for
 from specshade import specular
 from specshade.gl import evaluate_expression, evaluate_lobe, evaluate_lobe_vectors, gl_available
 from specshade.glsl import export_lobe, glsl_arccos
 from specshade.lobes import prepare
-
-from conftest import METHODS, RUNTIME_N_METHODS, describe_failures, exponents_for
 
 UNIT_ROUNDOFF = 2.0**-24
 FLUSHED = 8 * 2.0**-126
@@ -108,7 +107,7 @@ class Bounded:
         self.error = np.broadcast_to(np.asarray(error, dtype=np.float64), self.value.shape)
         self.rules = rules
 
-    def lift(self, other) -> "Bounded":
+    def lift(self, other) -> Bounded:
         if isinstance(other, Bounded):
             return other
         # A constant: both sides use the float32 it rounds to (and tables are float32).
@@ -132,8 +131,12 @@ class Bounded:
             elif ufunc is np.multiply:
                 b = args[1]
                 v = a.value * b.value
-                e = (np.abs(a.value) * b.error + np.abs(b.value) * a.error + a.error * b.error
-                     + r.rounding * np.abs(v))
+                e = (
+                    np.abs(a.value) * b.error
+                    + np.abs(b.value) * a.error
+                    + a.error * b.error
+                    + r.rounding * np.abs(v)
+                )
             elif ufunc in (np.divide, np.true_divide):
                 b = args[1]
                 v = a.value / b.value
@@ -381,16 +384,20 @@ def test_the_bound_is_tight_where_the_driver_is_accurate():
 def test_polynomial_arccos_is_accurate_to_a_few_ulps():
     # The exporter's default angle: Cephes' asinf is accurate to about 2 ulps in float32
     # (its own error and the square root's); the driver adds nothing beyond that.
-    x = np.unique(np.concatenate([np.linspace(0.0, 1.0, 200001),
-                                  1.0 - np.geomspace(1e-8, 0.5, 20000)]).astype(np.float32))
+    x = np.unique(
+        np.concatenate(
+            [np.linspace(0.0, 1.0, 200001), 1.0 - np.geomspace(1e-8, 0.5, 20000)]
+        ).astype(np.float32)
+    )
     driver = evaluate_expression("spec_arccos(x)", x, glsl_arccos("polynomial"))
     exact = np.arccos(x.astype(np.float64))
     relative = np.abs(driver - exact)[exact > 0] / exact[exact > 0]
     assert relative.max() <= 4 * 2 * UNIT_ROUNDOFF
 
 
-SPECIALS = np.array([np.nan, -np.nan, -np.inf, -1.0, -1e-30, -0.0, 0.0, 0.5, 1.0, 1.5, np.inf],
-                    dtype=np.float32)
+SPECIALS = np.array(
+    [np.nan, -np.nan, -np.inf, -1.0, -1e-30, -0.0, 0.0, 0.5, 1.0, 1.5, np.inf], dtype=np.float32
+)
 
 
 @pytest.mark.parametrize("method", METHODS)
@@ -456,8 +463,10 @@ def test_run_time_exponent_closed_forms_match_the_baked_lobe(method):
         assert relative.max() <= CLOSED_FORM_RELATIVE[method], (method, n, relative.max())
 
 
-@pytest.mark.parametrize("method, squarings", [("scaled-schlick", None), ("pow2-schlick", 3),
-                                               ("pow2-linear", 3), ("pow2-schlick", 5)])
+@pytest.mark.parametrize(
+    "method, squarings",
+    [("scaled-schlick", None), ("pow2-schlick", 3), ("pow2-linear", 3), ("pow2-schlick", 5)],
+)
 def test_run_time_exponent_fitted_lobe_keeps_its_stated_error(method, squarings):
     # The comment states the lobe's max relative error on the epicenter over n in [1, 1024];
     # the driver's lobe must keep it (up to float32 rounding, 2^j * 16 ulps).
@@ -509,8 +518,19 @@ def unit_pairs(theta, seed=5):
     return normals, np.cos(theta)[:, None] * normals + np.sin(theta)[:, None] * other
 
 
-@pytest.mark.parametrize("method", ["schlick", "scaled-schlick", "pow2-schlick", "pow2-linear",
-                                    "lyon", "taylor", "kuijk-blake", "power-angle"])
+@pytest.mark.parametrize(
+    "method",
+    [
+        "schlick",
+        "scaled-schlick",
+        "pow2-schlick",
+        "pow2-linear",
+        "lyon",
+        "taylor",
+        "kuijk-blake",
+        "power-angle",
+    ],
+)
 def test_cross_form_is_at_least_as_accurate_as_the_dot_product(method):
     # From float32 unit vectors: the cross form's error against the float64 lobe at the exact
     # angle is no larger than the dot product's (both see the same rounded vectors).
@@ -538,8 +558,10 @@ def test_cross_form_of_a_method_without_one_minus_t_calls_the_scalar_function():
         # The same lobe of dot(N, H); the driver may round the dot product differently
         # (fused multiply-adds): 3 ulps of t, which the lobe's slope n t^(n-1) amplifies.
         np.testing.assert_allclose(
-            evaluate_lobe_vectors(lobe, normals, halfways), evaluate_lobe(lobe, t),
-            rtol=64 * 3 * 2 * UNIT_ROUNDOFF, atol=1e-7,
+            evaluate_lobe_vectors(lobe, normals, halfways),
+            evaluate_lobe(lobe, t),
+            rtol=64 * 3 * 2 * UNIT_ROUNDOFF,
+            atol=1e-7,
         )
 
 
@@ -548,8 +570,9 @@ def test_run_time_cross_form_takes_n():
     theta = np.linspace(0.0, 0.2, 101)
     normals, halfways = unit_pairs(theta)
     values = evaluate_lobe_vectors(lobe, normals, halfways, n=64.0)
-    baked = evaluate_lobe_vectors(export_lobe("pow2-schlick", 64, squarings=3,
-                                              one_minus_t="cross"), normals, halfways)
+    baked = evaluate_lobe_vectors(
+        export_lobe("pow2-schlick", 64, squarings=3, one_minus_t="cross"), normals, halfways
+    )
     np.testing.assert_allclose(values, baked, rtol=2e-5, atol=1e-7)
 
 
@@ -564,7 +587,8 @@ def test_qualified_export_compiles_as_glsl_es(method):
     for precision in ("mediump", "highp"):
         lobe = export_lobe(method, 64, precision=precision, one_minus_t="cross")
         source = (
-            "#version 300 es\nprecision highp float;\n" + lobe.code
+            "#version 300 es\nprecision highp float;\n"
+            + lobe.code
             + "out highp vec4 color;\nvoid main() { color = vec4(spec_lobe(0.9), "
             "spec_lobe_nh(vec3(0.0, 0.0, 1.0), vec3(0.0, 0.6, 0.8)), 0.0, 1.0); }\n"
         )

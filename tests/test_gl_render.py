@@ -65,8 +65,9 @@ GL_ONLY = ("one_minus_t", "arccos")
 
 
 def assert_matches_software(scene, method, n, **kwargs):
-    software = render(scene, method, n, SIZE, **{k: v for k, v in kwargs.items()
-                                                 if k not in GL_ONLY})
+    software = render(
+        scene, method, n, SIZE, **{k: v for k, v in kwargs.items() if k not in GL_ONLY}
+    )
     kwargs.setdefault("camera", software.camera)
     image = gl_render(scene, method, n, SIZE, **kwargs)
     assert isinstance(image, RenderResult)
@@ -135,9 +136,13 @@ def test_lights_materials_and_orientation():
         Light.point((-2.0, 3.0, 4.0), color=(0.6, 0.7, 1.0), intensity=20.0),
         Light.point((0.0, 0.0, 0.0), intensity=5.0),  # inside the sphere: lights nothing
     )
-    scene = Scene((sphere_mesh(4, (-1.2, 0.8, 0.0), 0.6, material),), lights=lights,
-                  camera=Camera(eye=(0.0, 0.0, 6.0), field_of_view=40.0),
-                  ambient=(0.05, 0.02, 0.01), background=(0.1, 0.2, 0.3))
+    scene = Scene(
+        (sphere_mesh(4, (-1.2, 0.8, 0.0), 0.6, material),),
+        lights=lights,
+        camera=Camera(eye=(0.0, 0.0, 6.0), field_of_view=40.0),
+        ambient=(0.05, 0.02, 0.01),
+        background=(0.1, 0.2, 0.3),
+    )
     software, image = assert_matches_software(scene, "pow2-linear", 48)
     height = SIZE[1]
     covered = np.any(image.linear != np.float32([0.1, 0.2, 0.3]), axis=2)
@@ -171,8 +176,9 @@ def test_frame_benchmark_returns_frame_times():
     from specshade.gl import gl_frame_benchmark
 
     for read_back in (False, True):
-        times = gl_frame_benchmark("sphere", "exact", 64, (64, 48), repeats=3, warmup=1,
-                                   read_back=read_back)
+        times = gl_frame_benchmark(
+            "sphere", "exact", 64, (64, 48), repeats=3, warmup=1, read_back=read_back
+        )
         assert 0.0 < times["min"] <= times["median"] <= times["max"]
         assert times["repeats"] == 3 and times["read_back"] is read_back
         assert times["size"] == (64, 48) and times["set_up"] >= 0.0

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import inspect
 import math
 import re
 from fractions import Fraction
@@ -9,15 +10,13 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from specshade.glsl import export_lobe, glsl_float, glsl_function
+from conftest import METHODS
 from specshade.fitting import runtime as fits
-from specshade.lobes import chebyshev as chebyshev_runtime
-import inspect
+from specshade.glsl import export_lobe, glsl_float, glsl_function
 from specshade.glsl.half import fp16_error_table, fp16_lobe, fp16_max_relative_error
+from specshade.lobes import chebyshev as chebyshev_runtime
 from specshade.lobes import get_method, prepare
 from specshade.lobes.taylor import taylor_coefficients
-
-from conftest import METHODS
 
 FLOAT_LITERAL = re.compile(r"(?<![\w.])(\d+\.\d*(?:e[+-]?\d+)?|\d+e[+-]?\d+)")
 
@@ -71,8 +70,12 @@ def test_constants_are_the_float32_values_of_the_numpy_path(method):
 
 def test_glsl_float_round_trips_float32():
     rng = np.random.default_rng(7)
-    values = np.concatenate([rng.normal(size=2000) * 10.0 ** rng.integers(-30, 30, 2000),
-                             [1.0, 0.1, 1 / 3, 2.0**-126, 3.4e38]])
+    values = np.concatenate(
+        [
+            rng.normal(size=2000) * 10.0 ** rng.integers(-30, 30, 2000),
+            [1.0, 0.1, 1 / 3, 2.0**-126, 3.4e38],
+        ]
+    )
     for value in values:
         text = glsl_float(value)
         assert np.float32(float(text)) == np.float32(value)
@@ -171,8 +174,11 @@ def test_bad_arguments_raise_value_error(args, kwargs, message):
 # Functions of n for the run-time variant.
 
 
-@pytest.mark.parametrize("method, squarings", [("scaled-schlick", None)]
-                         + [(m, j) for m in ("pow2-schlick", "pow2-linear") for j in range(6)])
+@pytest.mark.parametrize(
+    "method, squarings",
+    [("scaled-schlick", None)]
+    + [(m, j) for m in ("pow2-schlick", "pow2-linear") for j in range(6)],
+)
 def test_parameter_fits_reproduce_the_tables(method, squarings):
     from specshade.fitting.tables import fitted
 
@@ -249,8 +255,13 @@ def test_documented_fp16_table_is_what_the_emulation_measures():
     assert len(documented) == len(vectors) == len(cosines)
     for row, v, c in zip(documented, vectors, cosines, strict=True):
         assert row[0] == v["method"] and float(row[1]) == v["n"]
-        measured = (v["float64"], v["fp16_direct"], v["fp16_cross"], c["fp16_direct"],
-                    c["fp16_cross"])
+        measured = (
+            v["float64"],
+            v["fp16_direct"],
+            v["fp16_cross"],
+            c["fp16_direct"],
+            c["fp16_cross"],
+        )
         for text, value in zip(row[2:], measured, strict=True):
             assert float(text) == pytest.approx(value, rel=0.06, abs=1e-9), (row, measured)
 

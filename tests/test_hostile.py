@@ -26,9 +26,8 @@ from hypothesis.extra import numpy as hnp
 
 import specshade
 import specshade.glsl
-from specshade import fit, get_method, inflection_point, operation_counts, specular
-
 from conftest import METHODS
+from specshade import fit, get_method, inflection_point, operation_counts, specular
 from test_cli import assert_one_line_error, run_main
 
 F64_SUBNORMAL = 5e-324
@@ -37,14 +36,41 @@ HUGE_INTEGERS = (10**400, -(10**400), 2**64, -(2**63) - 1)
 
 # Real numbers, the special ones first.
 REAL_SCALARS = (
-    -1.0, 0.0, 1.0, math.inf, -math.inf, math.nan, -0.0, F64_SUBNORMAL, -F64_SUBNORMAL,
-    F32_SUBNORMAL, 1e-300, 0.5, 1.0 + 1e-15, 1e300, 0, 1, -1, True, False,
+    -1.0,
+    0.0,
+    1.0,
+    math.inf,
+    -math.inf,
+    math.nan,
+    -0.0,
+    F64_SUBNORMAL,
+    -F64_SUBNORMAL,
+    F32_SUBNORMAL,
+    1e-300,
+    0.5,
+    1.0 + 1e-15,
+    1e300,
+    0,
+    1,
+    -1,
+    True,
+    False,
 )
 # What is not a real number at all.
 NON_NUMBERS = (
-    None, "0.5", "", b"1", 1j, 0.5 + 0j, object(), [0.5, "x"], {"t": 1},
-    datetime.datetime(2026, 1, 1), datetime.timedelta(seconds=1),
-    np.datetime64("2026-01-01"), np.timedelta64(1, "s"),
+    None,
+    "0.5",
+    "",
+    b"1",
+    1j,
+    0.5 + 0j,
+    object(),
+    [0.5, "x"],
+    {"t": 1},
+    datetime.datetime(2026, 1, 1),
+    datetime.timedelta(seconds=1),
+    np.datetime64("2026-01-01"),
+    np.timedelta64(1, "s"),
 )
 # Every dtype numpy has for real numbers, in both byte orders where that means anything.
 REAL_DTYPES = tuple(
@@ -52,11 +78,36 @@ REAL_DTYPES = tuple(
     for code in ("f2", "f4", "f8", "i1", "i2", "i4", "i8", "u1", "u2", "u4", "u8", "?")
     for order in ("<", ">")
 )
-BAD_DTYPES = (np.dtype("c8"), np.dtype("c16"), np.dtype("M8[s]"), np.dtype("m8[s]"),
-              np.dtype("U3"), np.dtype("S3"), np.dtype("V8"))
+BAD_DTYPES = (
+    np.dtype("c8"),
+    np.dtype("c16"),
+    np.dtype("M8[s]"),
+    np.dtype("m8[s]"),
+    np.dtype("U3"),
+    np.dtype("S3"),
+    np.dtype("V8"),
+)
 BAD_EXPONENTS = (
-    -1.0, 0.0, -0.0, 0.5, 1024.5, math.inf, -math.inf, math.nan, F64_SUBNORMAL, 1e300,
-    *HUGE_INTEGERS, True, False, None, "64", b"64", 64j, np.array([64.0]), [64], object(),
+    -1.0,
+    0.0,
+    -0.0,
+    0.5,
+    1024.5,
+    math.inf,
+    -math.inf,
+    math.nan,
+    F64_SUBNORMAL,
+    1e300,
+    *HUGE_INTEGERS,
+    True,
+    False,
+    None,
+    "64",
+    b"64",
+    64j,
+    np.array([64.0]),
+    [64],
+    object(),
 )
 METHOD_NAMES = st.sampled_from(METHODS)
 
@@ -83,8 +134,11 @@ def peak(method: str, n: float, dtype=np.float64, backend="numpy", **options) ->
 # --------------------------------------------------------------------------- specular: t
 
 
-@given(method=METHOD_NAMES, value=st.sampled_from(REAL_SCALARS),
-       backend=st.sampled_from(["numpy", "numba"]))
+@given(
+    method=METHOD_NAMES,
+    value=st.sampled_from(REAL_SCALARS),
+    backend=st.sampled_from(["numpy", "numba"]),
+)
 def test_real_scalars_give_the_documented_value(method, value, backend):
     n = 16.0
     result = specular(value, n, method=method, backend=backend)
@@ -160,9 +214,15 @@ def test_every_dtype_and_byte_order(method, dtype, backend, data):
 
 @given(method=METHOD_NAMES, data=st.data())
 def test_special_values_in_float32_arrays(method, data):
-    values = data.draw(st.lists(st.sampled_from(
-        [0.0, -0.0, 1.0, -1.0, np.inf, -np.inf, np.nan, F32_SUBNORMAL, 0.5, 2.0]),
-        min_size=1, max_size=40))
+    values = data.draw(
+        st.lists(
+            st.sampled_from(
+                [0.0, -0.0, 1.0, -1.0, np.inf, -np.inf, np.nan, F32_SUBNORMAL, 0.5, 2.0]
+            ),
+            min_size=1,
+            max_size=40,
+        )
+    )
     t = np.array(values, dtype=np.float32)
     for backend in ("numpy", "numba"):
         y = specular(t, 64, method=method, backend=backend)
@@ -192,8 +252,13 @@ def test_bad_exponents_are_refused_by_inflection_point(n):
         inflection_point(n)
 
 
-@given(n=st.one_of(st.integers(1, 1024), st.floats(1.0, 1024.0),
-                   st.sampled_from([1, 1024, np.float32(64), np.int64(3), np.uint8(255)])))
+@given(
+    n=st.one_of(
+        st.integers(1, 1024),
+        st.floats(1.0, 1024.0),
+        st.sampled_from([1, 1024, np.float32(64), np.int64(3), np.uint8(255)]),
+    )
+)
 def test_every_exponent_in_range_is_accepted(n):
     y = specular(np.linspace(0, 1, 33), n, method="exact")
     np.testing.assert_allclose(y, np.linspace(0, 1, 33) ** float(n), rtol=1e-12, atol=0)
@@ -203,25 +268,45 @@ def test_every_exponent_in_range_is_accepted(n):
 
 
 OPTION_VALUES = (
-    -1, 0, 1, 2, 5, 64, -0.0, 0.0, 1e-17, F64_SUBNORMAL, 1e300, math.inf, -math.inf,
-    math.nan, 10**400, True, False, None, "x", "", 0.5,
+    -1,
+    0,
+    1,
+    2,
+    5,
+    64,
+    -0.0,
+    0.0,
+    1e-17,
+    F64_SUBNORMAL,
+    1e300,
+    math.inf,
+    -math.inf,
+    math.nan,
+    10**400,
+    True,
+    False,
+    None,
+    "x",
+    "",
+    0.5,
 )
 
 
 @settings(max_examples=120)
-@given(method=st.sampled_from([m for m in METHODS if get_method(m).options]),
-       data=st.data())
+@given(method=st.sampled_from([m for m in METHODS if get_method(m).options]), data=st.data())
 def test_option_values_give_a_valid_lobe_or_a_named_error(method, data):
     """Every option value: a ValueError naming the option, or a lobe in [0, 1] (no NaN) on
     both backends, at every special cosine."""
     option = data.draw(st.sampled_from(sorted(get_method(method).options)))
     value = data.draw(st.sampled_from(OPTION_VALUES))
     n = data.draw(st.sampled_from([1.0, 2.0, 64.0, 256.0]))
-    t = np.array([0.0, -0.0, F64_SUBNORMAL, 1e-300, 0.25, 0.5, 0.99, 1.0, np.nan,
-                  -1.0, np.inf, -np.inf])
+    t = np.array(
+        [0.0, -0.0, F64_SUBNORMAL, 1e-300, 0.25, 0.5, 0.99, 1.0, np.nan, -1.0, np.inf, -np.inf]
+    )
     try:
-        results = [specular(t, n, method=method, backend=b, **{option: value})
-                   for b in ("numpy", "numba")]
+        results = [
+            specular(t, n, method=method, backend=b, **{option: value}) for b in ("numpy", "numba")
+        ]
     except ValueError as error:
         assert option in str(error)
         return
@@ -254,8 +339,10 @@ def test_unknown_names_list_the_valid_ones():
 # --------------------------------------------------------------------------- fit
 
 
-@pytest.mark.parametrize("epicenter", [0.0, 1.0, -0.5, math.nan, math.inf, True, "0.6", None,
-                                       10**400, 1e-300, F64_SUBNORMAL])
+@pytest.mark.parametrize(
+    "epicenter",
+    [0.0, 1.0, -0.5, math.nan, math.inf, True, "0.6", None, 10**400, 1e-300, F64_SUBNORMAL],
+)
 def test_bad_epicenters_are_refused(epicenter):
     with pytest.raises(ValueError, match="epicenter"):
         fit("scaled-schlick", 64, epicenter=epicenter)
@@ -316,13 +403,32 @@ def test_concurrent_callers_get_the_serial_results():
 # --------------------------------------------------------------------------- commands
 
 
-BAD_EXPONENT_TEXTS = ("-1", "0", "0.5", "1025", "inf", "-inf", "nan", "1e400", "1" + "0" * 400,
-                      "abc", "", "64,", "0x40", "1e-320", "2..1")
+BAD_EXPONENT_TEXTS = (
+    "-1",
+    "0",
+    "0.5",
+    "1025",
+    "inf",
+    "-inf",
+    "nan",
+    "1e400",
+    "1" + "0" * 400,
+    "abc",
+    "",
+    "64,",
+    "0x40",
+    "1e-320",
+    "2..1",
+)
 
 
 @settings(max_examples=60)
-@given(text=st.one_of(st.sampled_from(BAD_EXPONENT_TEXTS),
-                      st.text(alphabet="0123456789.e-+x", min_size=1, max_size=12)))
+@given(
+    text=st.one_of(
+        st.sampled_from(BAD_EXPONENT_TEXTS),
+        st.text(alphabet="0123456789.e-+x", min_size=1, max_size=12),
+    )
+)
 def test_commands_answer_bad_exponents_in_one_line(text, tmp_path_factory):
     """Every command that takes --n: a bad value is one line on stderr, no traceback."""
     try:
@@ -351,10 +457,15 @@ def test_commands_answer_bad_exponents_in_one_line(text, tmp_path_factory):
 
 
 @settings(max_examples=30)
-@given(data=st.one_of(st.binary(max_size=300),
-                      st.text(alphabet="vf 0123456789./-\n#\ufeff\xe9", max_size=200)
-                      .map(lambda s: s.encode("utf-8", "surrogatepass"))),
-       suffix=st.sampled_from([".obj", ".ply", ".stl", ".glb", ".off"]))
+@given(
+    data=st.one_of(
+        st.binary(max_size=300),
+        st.text(alphabet="vf 0123456789./-\n#\ufeff\xe9", max_size=200).map(
+            lambda s: s.encode("utf-8", "surrogatepass")
+        ),
+    ),
+    suffix=st.sampled_from([".obj", ".ply", ".stl", ".glb", ".off"]),
+)
 def test_broken_files_are_refused_with_their_name(data, suffix, tmp_path_factory):
     """Random bytes or near-OBJ text: a ValueError naming the file, or, where the bytes happen
     to be a valid mesh, a finite image."""
@@ -372,10 +483,13 @@ def test_broken_files_are_refused_with_their_name(data, suffix, tmp_path_factory
 
 
 @pytest.mark.skipif(not __import__("os").path.exists("/dev/full"), reason="no /dev/full here")
-@pytest.mark.parametrize("command", [
-    ("render", "--scene", "sphere", "--size", "8x8", "--out", "/dev/full"),
-    ("glsl", "--method", "schlick", "--n", "8", "--out", "/dev/full"),
-])
+@pytest.mark.parametrize(
+    "command",
+    [
+        ("render", "--scene", "sphere", "--size", "8x8", "--out", "/dev/full"),
+        ("glsl", "--method", "schlick", "--n", "8", "--out", "/dev/full"),
+    ],
+)
 def test_a_full_device_at_out_is_an_error_and_stays_a_device(command):
     import os
     import stat

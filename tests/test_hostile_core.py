@@ -28,6 +28,7 @@ import numpy as np
 import pytest
 
 import specshade
+from conftest import RUNTIME_N_METHODS
 from specshade import fit, get_method, method_names, specular
 from specshade._validation import EPICENTER_MIN
 from specshade.cli import main
@@ -35,15 +36,34 @@ from specshade.glsl import export_lobe, glsl_function
 from specshade.lobes import _prepare_cached, prepare
 from specshade.lobes._forms import PARAMETER_MAX, PARAMETER_MIN
 
-from conftest import RUNTIME_N_METHODS
-
 HUGE = 10**400
 HUGER = 10**5000  # past Python's 4300-digit limit on int <-> str
 # Values no option range is written for: every one must be refused or give a valid lobe.
 EXTREME_VALUES = (
-    0.0, -0.0, 5e-324, 1e-300, 1e-17, 1e-7, -1.0, 1e31, 1e300, 3.4e38, np.inf, -np.inf,
-    np.nan, True, False, np.True_, np.float32(1e-30), np.int64(2**62), HUGE, -HUGE,
-    "0.5", "abc", b"1", None,
+    0.0,
+    -0.0,
+    5e-324,
+    1e-300,
+    1e-17,
+    1e-7,
+    -1.0,
+    1e31,
+    1e300,
+    3.4e38,
+    np.inf,
+    -np.inf,
+    np.nan,
+    True,
+    False,
+    np.True_,
+    np.float32(1e-30),
+    np.int64(2**62),
+    HUGE,
+    -HUGE,
+    "0.5",
+    "abc",
+    b"1",
+    None,
 )
 # Cosines that every accepted option must survive: ±0, subnormals (float64's and float32's),
 # the middle, the peak, NaN and both infinities.
@@ -144,9 +164,14 @@ class TestParameterRange:
         with pytest.raises(ValueError, match=r"option k = 1e-17 .*\[1e-06, 1e\+30\]"):
             specular([0.0, 0.5], 64, squarings=2, k=1e-17)
 
-    @pytest.mark.parametrize("method, name", [
-        ("scaled-schlick", "a"), ("pow2-schlick", "k"), ("pow2-linear", "k"),
-    ])
+    @pytest.mark.parametrize(
+        "method, name",
+        [
+            ("scaled-schlick", "a"),
+            ("pow2-schlick", "k"),
+            ("pow2-linear", "k"),
+        ],
+    )
     @pytest.mark.parametrize("value", [PARAMETER_MIN, 1.0, PARAMETER_MAX])
     def test_the_bounds_give_finite_lobes(self, method, name, value):
         options = {name: value} if method == "scaled-schlick" else {name: value, "squarings": 3}
@@ -157,9 +182,14 @@ class TestParameterRange:
                 _assert_valid_lobe(y, t, f"{method} {name}={value} {backend}")
                 assert y[6] == 1.0  # the peak, t = 1
 
-    @pytest.mark.parametrize("method, name", [
-        ("scaled-schlick", "a"), ("pow2-schlick", "k"), ("pow2-linear", "k"),
-    ])
+    @pytest.mark.parametrize(
+        "method, name",
+        [
+            ("scaled-schlick", "a"),
+            ("pow2-schlick", "k"),
+            ("pow2-linear", "k"),
+        ],
+    )
     @pytest.mark.parametrize("value", [PARAMETER_MIN / 2, PARAMETER_MAX * 2, 1e-17, 3.5e38])
     def test_outside_the_bounds_is_refused(self, method, name, value):
         options = {name: value} if method == "scaled-schlick" else {name: value, "squarings": 3}
@@ -176,8 +206,9 @@ class TestParameterRange:
 class TestHugeIntegers:
     """Integers beyond a float: out of range, never OverflowError."""
 
-    @pytest.mark.parametrize("n", [HUGE, -HUGE, HUGER, 2**1024],
-                             ids=["10**400", "-10**400", "10**5000", "2**1024"])
+    @pytest.mark.parametrize(
+        "n", [HUGE, -HUGE, HUGER, 2**1024], ids=["10**400", "-10**400", "10**5000", "2**1024"]
+    )
     def test_exponent(self, n):
         for call in (
             lambda: specular(0.5, n),
@@ -186,18 +217,31 @@ class TestHugeIntegers:
             lambda: glsl_function("schlick", n),
             lambda: specshade.operation_counts("schlick", n),
         ):
-            with pytest.raises(ValueError, match=r"n = .*integer of about \d+ digits.*\[1, 1024\]"):
+            with pytest.raises(
+                ValueError, match=r"n = .*integer of about \d+ digits.*\[1, 1024\]"
+            ):
                 call()
 
-    @pytest.mark.parametrize("method, option", [
-        ("taylor", "terms"), ("chebyshev", "degree"), ("chebyshev", "cutoff"), ("lyon", "squarings"),
-        ("power-angle", "squarings"), ("lut", "samples"), ("scaled-schlick", "a"),
-        ("scaled-schlick", "epicenter"), ("pow2-schlick", "squarings"),
-        ("pow2-schlick", "target_error"), ("pow2-schlick", "max_squarings"),
-        ("pow2-linear", "epicenter"),
-    ])
-    @pytest.mark.parametrize("value", [HUGE, -HUGE, HUGER],
-                             ids=["10**400", "-10**400", "10**5000"])
+    @pytest.mark.parametrize(
+        "method, option",
+        [
+            ("taylor", "terms"),
+            ("chebyshev", "degree"),
+            ("chebyshev", "cutoff"),
+            ("lyon", "squarings"),
+            ("power-angle", "squarings"),
+            ("lut", "samples"),
+            ("scaled-schlick", "a"),
+            ("scaled-schlick", "epicenter"),
+            ("pow2-schlick", "squarings"),
+            ("pow2-schlick", "target_error"),
+            ("pow2-schlick", "max_squarings"),
+            ("pow2-linear", "epicenter"),
+        ],
+    )
+    @pytest.mark.parametrize(
+        "value", [HUGE, -HUGE, HUGER], ids=["10**400", "-10**400", "10**5000"]
+    )
     def test_options(self, method, option, value):
         with pytest.raises(ValueError, match=rf"{option} = .*integer of about \d+ digits"):
             specular(0.5, 8, method, **{option: value})
@@ -222,13 +266,16 @@ class TestCommandLineNumbers:
     TEXTS = ("1e400", str(HUGE), "-" + str(HUGE), "1" + "0" * 5000, "nan", "-inf")
 
     @pytest.mark.parametrize("text", TEXTS)
-    @pytest.mark.parametrize("command", [
-        ["fit", "--method", "schlick", "--n"],
-        ["errors", "--methods", "schlick", "--n"],
-        ["render", "--scene", "sphere", "--out", "{tmp}/x.png", "--n"],
-        ["compare", "--scene", "sphere", "--methods", "schlick", "--out", "{tmp}/c", "--n"],
-        ["glsl", "--method", "schlick", "--n"],
-    ])
+    @pytest.mark.parametrize(
+        "command",
+        [
+            ["fit", "--method", "schlick", "--n"],
+            ["errors", "--methods", "schlick", "--n"],
+            ["render", "--scene", "sphere", "--out", "{tmp}/x.png", "--n"],
+            ["compare", "--scene", "sphere", "--methods", "schlick", "--out", "{tmp}/c", "--n"],
+            ["glsl", "--method", "schlick", "--n"],
+        ],
+    )
     def test_n(self, capsys, tmp_path, command, text):
         argv = [part.format(tmp=tmp_path) for part in command] + [text]
         line = _one_line_error(capsys, argv)
@@ -241,8 +288,13 @@ class TestCommandLineNumbers:
         assert "[1, 1024]" in line
 
     @pytest.mark.parametrize("text", ["1e400", str(HUGE), "1e-300", "0", "1"])
-    @pytest.mark.parametrize("command", [["fit", "--method", "scaled-schlick", "--n", "8"],
-                                         ["errors", "--methods", "scaled-schlick", "--n", "8"]])
+    @pytest.mark.parametrize(
+        "command",
+        [
+            ["fit", "--method", "scaled-schlick", "--n", "8"],
+            ["errors", "--methods", "scaled-schlick", "--n", "8"],
+        ],
+    )
     def test_epicenter(self, capsys, command, text):
         line = _one_line_error(capsys, command + ["--epicenter", text])
         assert "epicenter = " in line and "[1e-10, 1)" in line
@@ -274,10 +326,17 @@ class TestCachedResultsAreNotShared:
             specular(np.linspace(0, 1, 11), 8, "taylor", terms=3),
         )
 
-    @pytest.mark.parametrize("method, options", [
-        ("taylor", {}), ("chebyshev", {}), ("lut", {}), ("pow2-schlick", {}),
-        ("scaled-schlick", {}), ("kuijk-blake", {}),
-    ])
+    @pytest.mark.parametrize(
+        "method, options",
+        [
+            ("taylor", {}),
+            ("chebyshev", {}),
+            ("lut", {}),
+            ("pow2-schlick", {}),
+            ("scaled-schlick", {}),
+            ("kuijk-blake", {}),
+        ],
+    )
     def test_prepared_methods_are_immutable(self, method, options):
         prepared = prepare(method, 8, **options)
         assert isinstance(prepared.params, MappingProxyType)
@@ -307,16 +366,19 @@ class TestCachedResultsAreNotShared:
         assert fitted("scaled-schlick", 64, None) == before
         assert load_tables()["n"] == list(range(1, 257))
 
-    @pytest.mark.parametrize("method, option, valid, boolean", [
-        ("pow2-schlick", "squarings", 1, True),
-        ("pow2-schlick", "squarings", 0, False),
-        ("pow2-linear", "squarings", 1, True),
-        ("pow2-schlick", "max_squarings", 1, True),
-        ("chebyshev", "degree", 1, True),
-        ("lyon", "squarings", 1, True),
-        ("lyon", "squarings", 0, False),
-        ("power-angle", "squarings", 1, True),
-    ])
+    @pytest.mark.parametrize(
+        "method, option, valid, boolean",
+        [
+            ("pow2-schlick", "squarings", 1, True),
+            ("pow2-schlick", "squarings", 0, False),
+            ("pow2-linear", "squarings", 1, True),
+            ("pow2-schlick", "max_squarings", 1, True),
+            ("chebyshev", "degree", 1, True),
+            ("lyon", "squarings", 1, True),
+            ("lyon", "squarings", 0, False),
+            ("power-angle", "squarings", 1, True),
+        ],
+    )
     @pytest.mark.parametrize("valid_first", [False, True])
     def test_the_cache_tells_booleans_from_integers(
         self, method, option, valid, boolean, valid_first
@@ -335,11 +397,12 @@ class TestCachedResultsAreNotShared:
 
 class TestCosineTypes:
     @pytest.mark.parametrize("order", ["<", ">", "="])
-    @pytest.mark.parametrize("kind, expected", [("f4", np.float32), ("f8", np.float64),
-                                                ("f2", np.float16), ("i4", np.float64)])
+    @pytest.mark.parametrize(
+        "kind, expected",
+        [("f4", np.float32), ("f8", np.float64), ("f2", np.float16), ("i4", np.float64)],
+    )
     @pytest.mark.parametrize("backend", ["numpy", "numba"])
-    def test_any_byte_order_keeps_the_dtype_in_native_order(self, order, kind, expected,
-                                                            backend):
+    def test_any_byte_order_keeps_the_dtype_in_native_order(self, order, kind, expected, backend):
         values = [0.0, 0.25, 0.5, 0.9, 1.0] if kind != "i4" else [0, 1, 0, 1, 1]
         t = np.array(values, dtype=order + kind)
         native = np.array(values, dtype="=" + kind)
@@ -356,16 +419,26 @@ class TestCosineTypes:
         assert y.dtype == np.float32
         np.testing.assert_allclose(y, np.power(t.astype(np.float64), 2), rtol=1e-6)
 
-    @pytest.mark.parametrize("t, name", [
-        (None, "NoneType"), ("0.5", "str"), (b"1", "bytes"),
-        (np.datetime64("2020-01-01"), "datetime64"), (np.timedelta64(1, "s"), "timedelta64"),
-        (datetime.datetime(2020, 1, 1), "datetime"), (datetime.timedelta(1), "timedelta"),
-        (object(), "object"), (decimal.Decimal("0.5"), "Decimal"),
-        ([0.5, None], "NoneType"), (np.array(["0.5"]), "strings"),
-        (np.array([b"1"]), "bytes"), (np.array(["2020"], dtype="datetime64[D]"), "datetimes"),
-        (np.array([1], dtype="timedelta64[s]"), "timedeltas"),
-        (np.array([0.5, object()], dtype=object), "object"),
-    ])
+    @pytest.mark.parametrize(
+        "t, name",
+        [
+            (None, "NoneType"),
+            ("0.5", "str"),
+            (b"1", "bytes"),
+            (np.datetime64("2020-01-01"), "datetime64"),
+            (np.timedelta64(1, "s"), "timedelta64"),
+            (datetime.datetime(2020, 1, 1), "datetime"),
+            (datetime.timedelta(1), "timedelta"),
+            (object(), "object"),
+            (decimal.Decimal("0.5"), "Decimal"),
+            ([0.5, None], "NoneType"),
+            (np.array(["0.5"]), "strings"),
+            (np.array([b"1"]), "bytes"),
+            (np.array(["2020"], dtype="datetime64[D]"), "datetimes"),
+            (np.array([1], dtype="timedelta64[s]"), "timedeltas"),
+            (np.array([0.5, object()], dtype=object), "object"),
+        ],
+    )
     def test_what_is_not_a_real_number_is_refused_naming_its_type(self, t, name):
         for backend in ("numpy", "numba", "auto"):
             with pytest.raises(ValueError, match=rf"t must be a real number.*{name}"):
@@ -376,19 +449,32 @@ class TestCosineTypes:
         with pytest.raises(ValueError, match=r"masked array"):
             specular(t, 8)
 
-    @pytest.mark.parametrize("t, expected", [
-        (True, 1.0), (False, 0.0), (1, 1.0), (np.array([0, 1], dtype=np.uint8), [0.0, 1.0]),
-        (fractions.Fraction(1, 2), 0.5**8), ([0.5, 1], [0.5**8, 1.0]),
-        (np.array([0.5, 1], dtype=object), [0.5**8, 1.0]), (HUGE, 1.0), (-HUGE, 0.0),
-    ])
+    @pytest.mark.parametrize(
+        "t, expected",
+        [
+            (True, 1.0),
+            (False, 0.0),
+            (1, 1.0),
+            (np.array([0, 1], dtype=np.uint8), [0.0, 1.0]),
+            (fractions.Fraction(1, 2), 0.5**8),
+            ([0.5, 1], [0.5**8, 1.0]),
+            (np.array([0.5, 1], dtype=object), [0.5**8, 1.0]),
+            (HUGE, 1.0),
+            (-HUGE, 0.0),
+        ],
+    )
     def test_booleans_integers_and_other_reals_are_accepted(self, t, expected):
         y = specular(t, 8, "exact")
         assert np.asarray(y).dtype == np.float64
         np.testing.assert_allclose(y, expected, rtol=1e-15)
 
 
-FITTED = [("scaled-schlick", {}), ("pow2-schlick", {}), ("pow2-schlick", {"squarings": 5}),
-          ("pow2-linear", {"squarings": 2})]
+FITTED = [
+    ("scaled-schlick", {}),
+    ("pow2-schlick", {}),
+    ("pow2-schlick", {"squarings": 5}),
+    ("pow2-linear", {"squarings": 2}),
+]
 
 
 class TestEpicenter:

@@ -8,10 +8,9 @@ import mpmath as mp
 import numpy as np
 import pytest
 
+from conftest import SPECIAL_VALUES
 from specshade import inflection_point
 from specshade.analysis import inflection_ordinate, smallest_n_with_ordinate_at_least
-
-from conftest import SPECIAL_VALUES
 
 TOLERANCE = 1e-13
 DIGITS = 30

@@ -37,15 +37,42 @@ def installed(tmp_path_factory):
     for name in ("pyproject.toml", "README.md"):
         shutil.copy2(REPOSITORY / name, source / name)
     shutil.copytree(
-        REPOSITORY / "src", source / "src",
+        REPOSITORY / "src",
+        source / "src",
         ignore=shutil.ignore_patterns("__pycache__", "*.pyc", "*.egg-info"),
     )
-    run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation",
-         "--no-index", "--quiet", "-w", str(root / "dist"), str(source)], cwd=source)
+    run(
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "wheel",
+            "--no-deps",
+            "--no-build-isolation",
+            "--no-index",
+            "--quiet",
+            "-w",
+            str(root / "dist"),
+            str(source),
+        ],
+        cwd=source,
+    )
     (wheel,) = (root / "dist").glob("specshade-*.whl")
     site = root / "site"
-    run([sys.executable, "-m", "pip", "install", "--no-deps", "--no-index", "--quiet",
-         "--target", str(site), str(wheel)])
+    run(
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "install",
+            "--no-deps",
+            "--no-index",
+            "--quiet",
+            "--target",
+            str(site),
+            str(wheel),
+        ]
+    )
     return wheel, site
 
 
@@ -77,20 +104,55 @@ def test_the_installed_copy_writes_the_report_from_any_folder(installed, tmp_pat
     # PYTHONPATH comes before the editable install of the development environment.
     env = {**os.environ, "PYTHONPATH": str(site)}
     env.pop("SPECSHADE_MESHES", None)
-    which = run([sys.executable, "-c", "import specshade; print(specshade.__file__)"],
-                cwd=elsewhere, env=env)
+    which = run(
+        [sys.executable, "-c", "import specshade; print(specshade.__file__)"],
+        cwd=elsewhere,
+        env=env,
+    )
     assert Path(which.stdout.strip()).is_relative_to(site)
     old_umask = os.umask(0o022)
     try:
-        run([sys.executable, "-m", "specshade", "report", "--no-bench", "--no-renders",
-             "--out", str(out)], cwd=elsewhere, env=env)
-        run([sys.executable, "-m", "specshade", "render", "--scene", "teapot", "--size",
-             "32x24", "--out", str(out / "teapot.png")], cwd=elsewhere, env=env)
+        run(
+            [
+                sys.executable,
+                "-m",
+                "specshade",
+                "report",
+                "--no-bench",
+                "--no-renders",
+                "--out",
+                str(out),
+            ],
+            cwd=elsewhere,
+            env=env,
+        )
+        run(
+            [
+                sys.executable,
+                "-m",
+                "specshade",
+                "render",
+                "--scene",
+                "teapot",
+                "--size",
+                "32x24",
+                "--out",
+                str(out / "teapot.png"),
+            ],
+            cwd=elsewhere,
+            env=env,
+        )
     finally:
         os.umask(old_umask)
     assert (out / "index.html").read_text(encoding="utf-8").startswith("<!DOCTYPE html>")
-    for name in ("claims.json", "methods.json", "lut_size.json", "fig1_taylor.png",
-                 "teapot.png", "explorer.html"):
+    for name in (
+        "claims.json",
+        "methods.json",
+        "lut_size.json",
+        "fig1_taylor.png",
+        "teapot.png",
+        "explorer.html",
+    ):
         assert (out / name).stat().st_size > 0, name
     for path in [out, *out.rglob("*")]:
         mode = stat.S_IMODE(path.stat().st_mode)
@@ -103,8 +165,13 @@ def test_python_dash_m_runs_the_command(installed, tmp_path):
     env = {**os.environ, "PYTHONPATH": str(site)}
     result = run([sys.executable, "-m", "specshade", "--version"], cwd=tmp_path, env=env)
     assert result.stdout.strip() == f"specshade {specshade.__version__}"
-    failed = subprocess.run([sys.executable, "-m", "specshade", "fit", "--method", "nope",
-                             "--n", "2"], capture_output=True, text=True, cwd=tmp_path, env=env)
+    failed = subprocess.run(
+        [sys.executable, "-m", "specshade", "fit", "--method", "nope", "--n", "2"],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        env=env,
+    )
     assert failed.returncode == 2
     assert failed.stderr.startswith("specshade: error: unknown method 'nope'")
 

@@ -11,11 +11,10 @@ import numpy as np
 import pytest
 
 import specshade
-from specshade import LobeMethod, canonical_name, get_method, method_names, specular
-from specshade.lobes import METHODS, prepare
-
 from conftest import METHODS as ALL_METHODS
 from conftest import SPECIAL_VALUES, exponents_for, special_value_arrays
+from specshade import LobeMethod, canonical_name, get_method, method_names, specular
+from specshade.lobes import METHODS, prepare
 
 BACKENDS = ("numpy", "numba")
 # The peak of a method with explicit options: 1 up to the rounding of its constants.
@@ -285,7 +284,8 @@ class TestDtype:
             np.testing.assert_array_equal(y, [0.0, 1.0])
 
     @pytest.mark.parametrize(
-        "t, kind", [(0.5, np.float64), (np.float32(0.5), np.float32), (np.float64(0.5), np.float64)]
+        "t, kind",
+        [(0.5, np.float64), (np.float32(0.5), np.float32), (np.float64(0.5), np.float64)],
     )
     def test_scalars_come_back_as_numpy_scalars(self, t, kind):
         y = specular(t, 4, "exact")
@@ -493,15 +493,21 @@ class TestNoCopyAndOut:
         specular(np.array([0, 1, 2]), 8, "exact", backend=backend, out=out)
         np.testing.assert_array_equal(out, [0.0, 1.0, 1.0])
 
-    @pytest.mark.parametrize("out, match", [
-        (np.empty(6, dtype=np.float32), r"out has shape \(6,\); t has shape \(5,\)"),
-        (np.empty((5, 1), dtype=np.float32), r"out has shape"),
-        (np.empty(5, dtype=np.float64), r"out has dtype float64; the lobe of this t is float32"),
-        (np.empty(5, dtype=">f4"), r"out has dtype >f4"),
-        (np.empty(10, dtype=np.float32)[::2], r"C-contiguous"),
-        ([0.0] * 5, r"out must be a numpy array, not list"),
-        (np.ma.masked_array(np.empty(5, dtype=np.float32)), r"not MaskedArray"),
-    ])
+    @pytest.mark.parametrize(
+        "out, match",
+        [
+            (np.empty(6, dtype=np.float32), r"out has shape \(6,\); t has shape \(5,\)"),
+            (np.empty((5, 1), dtype=np.float32), r"out has shape"),
+            (
+                np.empty(5, dtype=np.float64),
+                r"out has dtype float64; the lobe of this t is float32",
+            ),
+            (np.empty(5, dtype=">f4"), r"out has dtype >f4"),
+            (np.empty(10, dtype=np.float32)[::2], r"C-contiguous"),
+            ([0.0] * 5, r"out must be a numpy array, not list"),
+            (np.ma.masked_array(np.empty(5, dtype=np.float32)), r"not MaskedArray"),
+        ],
+    )
     @pytest.mark.parametrize("backend", ["numpy", "numba"])
     def test_unsuitable_out_is_refused(self, out, match, backend):
         t = np.linspace(0, 1, 5, dtype=np.float32)

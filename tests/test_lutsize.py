@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import specshade
+from conftest import epicenter_low
 from specshade.analysis.lutsize import (
     PAPER_BOUND_BYTES,
     lut_epicenter_error,
@@ -16,8 +17,6 @@ from specshade.analysis.lutsize import (
     required_samples,
 )
 from specshade.lobes.lut import lookup_table, tabulated_row
-
-from conftest import epicenter_low
 
 
 def brute_force_error(n: int, samples: int, interpolation: str, points: int = 400001) -> float:

@@ -9,11 +9,10 @@ import numpy as np
 import pytest
 from scipy import optimize
 
+from conftest import METHODS, SPECIAL_VALUES, epicenter_low, exponents_for
 from specshade import fit, get_method, operation_counts
 from specshade.analysis import max_absolute_error, measure, periphery
 from specshade.lobes import prepare
-
-from conftest import METHODS, SPECIAL_VALUES, epicenter_low, exponents_for
 
 # A maximum over a dense grid, refined, against the library's grid maximum.
 TOLERANCE = 1e-6

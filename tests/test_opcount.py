@@ -12,10 +12,9 @@ import numpy as np
 import pytest
 
 import specshade
+from conftest import METHODS, SPECIAL_VALUES
 from specshade import operation_counts
 from specshade._ops import COUNT_KEYS, UFUNC_KINDS, OpCounter, gather, where_less
-
-from conftest import METHODS, SPECIAL_VALUES
 
 REQUIRED = ("multiplications", "divisions", "additions", "transcendentals")
 # A value traced through the counter against the same formula on numpy.
@@ -148,7 +147,9 @@ def test_lut():
     assert linear["multiplications"] == 2 and linear["additions"] == 4
     assert linear["transcendentals"] == linear["divisions"] == 0
     nearest = operation_counts("lut", 64, interpolation="nearest")
-    assert nearest["lookups"] == 1 and nearest["multiplications"] == 1 and nearest["additions"] == 1
+    assert (
+        nearest["lookups"] == 1 and nearest["multiplications"] == 1 and nearest["additions"] == 1
+    )
 
 
 @pytest.mark.parametrize("t", [0.0, 0.3, 0.9, 0.999999, 1.0, *SPECIAL_VALUES])

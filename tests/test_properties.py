@@ -19,10 +19,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
+from conftest import METHODS, describe_failures, epicenter_low, exponent_upper_bound
 from specshade import fit, get_method, specular
 from specshade.lobes import prepare
-
-from conftest import METHODS, describe_failures, epicenter_low, exponent_upper_bound
 
 EPS = np.finfo(np.float64).eps
 # Slack on a relative error for the rounding of the measurement itself (f/t^n - 1 in float64).
@@ -35,7 +34,9 @@ SEEDS = st.integers(min_value=0, max_value=2**32 - 1)
 
 
 def exponents(method: str, low: float = 1.0, high: float | None = None):
-    high = exponent_upper_bound(method) if high is None else min(high, exponent_upper_bound(method))
+    high = (
+        exponent_upper_bound(method) if high is None else min(high, exponent_upper_bound(method))
+    )
     return st.floats(min_value=low, max_value=high, allow_nan=False, allow_infinity=False)
 
 
@@ -139,10 +140,9 @@ def assert_within_fitted_bound(method: str, n: float, seed: int, **options):
     exact = t**n
     error = np.abs(fast / exact - 1)
     bad = error > result.max_relative_error + BOUND_SLACK
-    assert (
-        not bad.any()
-    ), f"{method} n = {n!r}: documented bound {result.max_relative_error!r}\n" + describe_failures(
-        t, fast, exact, bad
+    assert not bad.any(), (
+        f"{method} n = {n!r}: documented bound {result.max_relative_error!r}\n"
+        + describe_failures(t, fast, exact, bad)
     )
 
 

@@ -13,11 +13,10 @@ import mpmath as mp
 import numpy as np
 import pytest
 
+from conftest import EXPONENTS, describe_failures, epicenter_low
 from specshade import get_method, specular
 from specshade.lobes import prepare
 from specshade.lobes.taylor import taylor_coefficients
-
-from conftest import EXPONENTS, describe_failures, epicenter_low
 
 # Ten significant digits. The absolute floor is the rounding of formulas that cancel near
 # their zero: $1 - s(1 - t)$ with a slope $s$ up to 1024 carries an absolute error of about
@@ -507,16 +506,19 @@ def test_pow2_poly(n, degree):
         # The flush under float32's squaring floor is below 1e-38 once squared: nothing here.
         return clip_unit(max(base, 0) ** (2**j))
 
-    assert_matches(t, specular(t, n, "pow2-poly", degree=degree), reference(lobe, t),
-                   atol=1e-10)
+    assert_matches(t, specular(t, n, "pow2-poly", degree=degree), reference(lobe, t), atol=1e-10)
 
 
 @pytest.mark.parametrize("n", [1.0, 37.5, 256.0])
 def test_pow2_rational(n):
     t = cosines(n)
     params = prepare("pow2-rational", n).params
-    (p,), (q,), cut, j = (params["numerator"], params["denominator"], params["cut"],
-                          params["squarings"])
+    (p,), (q,), cut, j = (
+        params["numerator"],
+        params["denominator"],
+        params["cut"],
+        params["squarings"],
+    )
 
     def lobe(x):
         s = 1 - x
@@ -531,8 +533,11 @@ def test_pow2_rational(n):
 def test_spherical_gaussian(n):
     t = cosines(n)
     rate = prepare("spherical-gaussian", n).params["rate"]
-    assert_matches(t, specular(t, n, "spherical-gaussian"),
-                   reference(lambda x: mp.power(2, mp.mpf(rate) * (x - 1)), t))
+    assert_matches(
+        t,
+        specular(t, n, "spherical-gaussian"),
+        reference(lambda x: mp.power(2, mp.mpf(rate) * (x - 1)), t),
+    )
 
 
 def test_every_method_has_a_reference_here():

@@ -15,21 +15,22 @@ from scipy.optimize import minimize_scalar
 from scipy.spatial import cKDTree
 
 from specshade.render import knot_mesh, load_scene
-from specshade.render.knot import (
-    KNOT_MAJOR_RADIUS as R,
-    KNOT_MINOR_RADIUS as A,
-    KNOT_P as P,
-    KNOT_Q as Q,
-    KNOT_TUBE_RADIUS as TUBE,
-)
+from specshade.render.knot import KNOT_MAJOR_RADIUS as R
+from specshade.render.knot import KNOT_MINOR_RADIUS as A
+from specshade.render.knot import KNOT_P as P
+from specshade.render.knot import KNOT_Q as Q
+from specshade.render.knot import KNOT_TUBE_RADIUS as TUBE
 from specshade.render.mesh import face_normals
 
 
 def centre_curve(t):
     t = np.asarray(t, dtype=np.float64)
     return np.stack(
-        [(R + A * np.cos(Q * t)) * np.cos(P * t), (R + A * np.cos(Q * t)) * np.sin(P * t),
-         A * np.sin(Q * t)],
+        [
+            (R + A * np.cos(Q * t)) * np.cos(P * t),
+            (R + A * np.cos(Q * t)) * np.sin(P * t),
+            A * np.sin(Q * t),
+        ],
         axis=-1,
     )
 

@@ -160,12 +160,15 @@ def test_make_mesh_never_modifies_the_callers_arrays(
     normals = normals if with_normals else None
     originals = [a.copy() for a in (positions, triangles, normals) if a is not None]
     mesh = make_mesh(positions, triangles, normals)
-    for array, original in zip([a for a in (positions, triangles, normals) if a is not None],
-                               originals):
+    for array, original in zip(
+        [a for a in (positions, triangles, normals) if a is not None], originals
+    ):
         assert array.flags.writeable
         np.testing.assert_array_equal(array, original)
-        assert not any(np.shares_memory(array, held) for held in
-                       (mesh.positions, mesh.triangles, mesh.normals))
+        assert not any(
+            np.shares_memory(array, held)
+            for held in (mesh.positions, mesh.triangles, mesh.normals)
+        )
     for held in (mesh.positions, mesh.triangles, mesh.normals):
         assert not held.flags.writeable
     # Changing the caller's arrays afterwards changes nothing in the mesh.
@@ -263,7 +266,8 @@ def test_obj_layout_variants_load_the_same_square(tmp_path):
         name = "square.OBJ" if label == "uppercase extension" else "square.obj"
         (mesh,) = load_mesh_file(write(tmp_path / name, text))
         np.testing.assert_array_equal(
-            sorted_rows(np.unique(mesh.positions, axis=0)), sorted_rows(SQUARE_POSITIONS),
+            sorted_rows(np.unique(mesh.positions, axis=0)),
+            sorted_rows(SQUARE_POSITIONS),
             err_msg=label,
         )
         assert len(mesh.triangles) == 2, label
@@ -323,8 +327,10 @@ def test_a_far_triangle_does_not_weld_a_mesh_away():
     positions, triangles = unwelded(sphere)
     alone = make_mesh(positions, triangles)
     assert len(alone.positions) == len(sphere.vertices)  # welded: one vertex per position
-    both = make_mesh(np.vstack([positions, far_triangle(1e6)]),
-                     np.vstack([triangles, np.array([[0, 1, 2]]) + len(positions)]))
+    both = make_mesh(
+        np.vstack([positions, far_triangle(1e6)]),
+        np.vstack([triangles, np.array([[0, 1, 2]]) + len(positions)]),
+    )
     assert len(both.positions) == len(alone.positions) + 3
     assert len(both.triangles) == len(alone.triangles) + 1
 
@@ -413,11 +419,11 @@ def assert_same_normals(mesh, reference, sign: float = 1.0, max_angle: float = 1
 
 def test_a_third_of_the_faces_flipped_gives_the_smooth_normals_back(tmp_path):
     sphere = trimesh.creation.icosphere(subdivisions=3)
-    (reference,) = load_mesh_file(icosphere_obj(tmp_path / "ball.obj", sphere.faces,
-                                                sphere.vertices))
+    (reference,) = load_mesh_file(
+        icosphere_obj(tmp_path / "ball.obj", sphere.faces, sphere.vertices)
+    )
     scrambled = flipped(sphere.faces, 1 / 3)
-    (mesh,) = load_mesh_file(icosphere_obj(tmp_path / "scrambled.obj", scrambled,
-                                           sphere.vertices))
+    (mesh,) = load_mesh_file(icosphere_obj(tmp_path / "scrambled.obj", scrambled, sphere.vertices))
     assert len(mesh.positions) == len(sphere.vertices)  # no vertex split by a false crease
     assert_same_normals(mesh, reference)
     a, b, c = (mesh.positions[mesh.triangles[:, i]] for i in range(3))
@@ -451,8 +457,9 @@ def test_an_open_surface_with_flipped_faces_is_rewound():
 
 def test_rewinding_keeps_creases_sharp():
     box = trimesh.creation.box()
-    positions, triangles = box.vertices[box.faces].reshape(-1, 3), flipped(
-        np.arange(box.faces.size).reshape(-1, 3), 1 / 3
+    positions, triangles = (
+        box.vertices[box.faces].reshape(-1, 3),
+        flipped(np.arange(box.faces.size).reshape(-1, 3), 1 / 3),
     )
     mesh = make_mesh(positions, triangles)
     assert len(mesh.positions) == 24  # split once per face at each corner: the edges stay sharp
@@ -462,7 +469,8 @@ def test_rewinding_keeps_creases_sharp():
     for corner in range(3):
         np.testing.assert_allclose(
             mesh.normals[mesh.triangles[:, corner]],
-            face / np.linalg.norm(face, axis=1, keepdims=True), atol=1e-12,
+            face / np.linalg.norm(face, axis=1, keepdims=True),
+            atol=1e-12,
         )
 
 
@@ -493,12 +501,21 @@ def tilted_normals(positions: np.ndarray) -> np.ndarray:
 
 
 def ply_text(positions, faces, normals=None) -> str:
-    header = ["ply", "format ascii 1.0", f"element vertex {len(positions)}",
-              "property double x", "property double y", "property double z"]
+    header = [
+        "ply",
+        "format ascii 1.0",
+        f"element vertex {len(positions)}",
+        "property double x",
+        "property double y",
+        "property double z",
+    ]
     if normals is not None:
         header += ["property double nx", "property double ny", "property double nz"]
-    header += [f"element face {len(faces)}", "property list uchar int vertex_indices",
-               "end_header"]
+    header += [
+        f"element face {len(faces)}",
+        "property list uchar int vertex_indices",
+        "end_header",
+    ]
     rows = [
         " ".join(f"{v:.17g}" for v in (list(p) + (list(n) if normals is not None else [])))
         for p, n in zip(positions, normals if normals is not None else positions)
@@ -516,8 +533,7 @@ def with_normals(extension: str, path: Path, sphere) -> Path:
         return write(path, "\n".join(lines) + "\n")
     if extension == "ply":
         return write(path, ply_text(sphere.vertices, sphere.faces, normals))
-    mesh = trimesh.Trimesh(sphere.vertices, sphere.faces, vertex_normals=normals,
-                           process=False)
+    mesh = trimesh.Trimesh(sphere.vertices, sphere.faces, vertex_normals=normals, process=False)
     trimesh.Scene(mesh).export(path, include_normals=True)
     return path
 
@@ -776,9 +792,14 @@ def test_odd_face_arrays(triangles, message):
         make_mesh(SQUARE_POSITIONS, triangles)
 
 
-@pytest.mark.parametrize("normals, message", [(np.full((4, 3), np.inf), "NaN or infinite"),
-                                              ([["x"] * 3] * 4, "not numbers"),
-                                              (np.zeros((3, 3)), "shape")])
+@pytest.mark.parametrize(
+    "normals, message",
+    [
+        (np.full((4, 3), np.inf), "NaN or infinite"),
+        ([["x"] * 3] * 4, "not numbers"),
+        (np.zeros((3, 3)), "shape"),
+    ],
+)
 def test_odd_normal_arrays(normals, message):
     with pytest.raises(ValueError, match=message):
         make_mesh(SQUARE_POSITIONS, [[0, 1, 2], [0, 2, 3]], normals)
@@ -806,6 +827,8 @@ def test_plain_files_and_files_checked_line_by_line_give_the_same_mesh(tmp_path)
     for source in ("auto", "compute"):
         (one,) = load_mesh_file(plain, normals=source)
         (other,) = load_mesh_file(checked, normals=source)
-        for ours, theirs in zip((one.positions, one.triangles, one.normals),
-                                (other.positions, other.triangles, other.normals)):
+        for ours, theirs in zip(
+            (one.positions, one.triangles, one.normals),
+            (other.positions, other.triangles, other.normals),
+        ):
             np.testing.assert_array_equal(ours, theirs)

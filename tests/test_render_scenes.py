@@ -71,9 +71,7 @@ def test_view_direction_reframes_a_scene():
     default = load_scene("teapot")
     turned = load_scene("teapot", view_direction=(-1.0, 0.2, 0.3))
     assert default.view_direction == pytest.approx((0.45, 0.45, 1.0))
-    np.testing.assert_allclose(
-        turned.view_direction, np.array([-1.0, 0.2, 0.3]) / np.sqrt(1.13)
-    )
+    np.testing.assert_allclose(turned.view_direction, np.array([-1.0, 0.2, 0.3]) / np.sqrt(1.13))
     eye = np.asarray(turned.framed_camera(4 / 3).eye) - np.asarray(
         turned.framed_camera(4 / 3).target
     )
@@ -304,7 +302,9 @@ def test_camera_inside_a_mesh_scene(name):
     scene = load_scene(name)
     low, high = scene.bounds
     center = 0.5 * (low + high)
-    camera = Camera(eye=tuple(center), target=tuple(center + [0.0, 0.0, -1.0]), field_of_view=100.0)
+    camera = Camera(
+        eye=tuple(center), target=tuple(center + [0.0, 0.0, -1.0]), field_of_view=100.0
+    )
     image = render(scene, "exact", 32, size=SMALL, camera=camera)
     assert np.all(np.isfinite(image.linear))
 

@@ -54,7 +54,10 @@ def difference_normals(net, u, v, step=1e-5):
     return np.cross(d_du, d_dv)
 
 
-def grid_samples(subdivisions: int, patches=range(len(PATCHES))):
+ALL_PATCHES = range(len(PATCHES))
+
+
+def grid_samples(subdivisions: int, patches=ALL_PATCHES):
     """Grid points and difference normals of ``patches`` at (i/s, j/s), y up."""
     grid = np.arange(subdivisions + 1) / subdivisions
     v, u = np.meshgrid(grid, grid, indexing="ij")
@@ -132,14 +135,16 @@ def test_default_surface_lies_on_the_reference_surface():
     reference = reference_teapot()
     ref_vertices, ref_faces = np.asarray(reference.vertices), np.asarray(reference.faces)
     mesh = teapot_mesh()
+
     # Each tessellation's chord error, measured at the centres of its own grid's cells on the
     # surface evaluated here, bounds how far the other's vertices (on the surface) can lie.
     def chord_error(subdivisions, vertices, faces):
         centres = (np.arange(subdivisions) + 0.5) / subdivisions
         v, u = np.meshgrid(centres, centres, indexing="ij")
-        points = np.concatenate(
-            [de_casteljau(net, u, v).reshape(-1, 3) for net in control_nets()]
-        ) @ TO_Y_UP.T
+        points = (
+            np.concatenate([de_casteljau(net, u, v).reshape(-1, 3) for net in control_nets()])
+            @ TO_Y_UP.T
+        )
         return distance_to_surface(points, vertices, faces).max()
 
     reference_error = chord_error(10, ref_vertices, ref_faces)
@@ -288,10 +293,13 @@ def test_open_only_where_the_teapot_is():
     # height 2.4, the spout's tip (height 2.4) and base (x = 1.7), the handle's two ends.
     nets = control_nets()
     grid = np.arange(13) / 12  # the mesh's grid
-    handle_ends = np.concatenate(
-        [de_casteljau(nets[p], grid, np.zeros_like(grid)) for p in PARTS["handle"][:2]]
-        + [de_casteljau(nets[p], grid, np.ones_like(grid)) for p in PARTS["handle"][2:]]
-    ) @ TO_Y_UP.T
+    handle_ends = (
+        np.concatenate(
+            [de_casteljau(nets[p], grid, np.zeros_like(grid)) for p in PARTS["handle"][:2]]
+            + [de_casteljau(nets[p], grid, np.ones_like(grid)) for p in PARTS["handle"][2:]]
+        )
+        @ TO_Y_UP.T
+    )
     radius = np.hypot(boundary[:, 0], boundary[:, 2])
     at_rim_height = np.isclose(boundary[:, 1], 2.4, atol=1e-9)
     # (Newell's quarter circles are Bezier curves: radii within 0.5 % of the circle's)

@@ -77,7 +77,8 @@ def test_shipped_errors_are_what_the_fitter_measures(method, squarings):
     for n in (2, 13, 100, 256):
         result = fit(method, n, **options)
         assert (
-            result.params["a" if method == "scaled-schlick" else "k"] == entries["parameter"][n - 1]
+            result.params["a" if method == "scaled-schlick" else "k"]
+            == entries["parameter"][n - 1]
         )
         assert result.max_relative_error == pytest.approx(
             entries["max_relative_error"][n - 1], rel=RELATIVE, abs=ABSOLUTE
@@ -243,7 +244,9 @@ def test_squarings_policy_with_other_targets(method):
         (37.5, 0.05, 5),
         (64.0, 1e-3, 0),
     ]:
-        j = prepare(method, n, target_error=target, max_squarings=max_squarings).params["squarings"]
+        j = prepare(method, n, target_error=target, max_squarings=max_squarings).params[
+            "squarings"
+        ]
         assert j == expected_squarings(method, n, target, max_squarings)
         assert 0 <= j <= max_squarings
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from conftest import SPECIAL_VALUES
 from specshade._validation import (
     N_MAX,
     N_MIN,
@@ -14,8 +15,6 @@ from specshade._validation import (
     validate_exponent,
 )
 from specshade.lobes._forms import check_integer_option, check_positive_float
-
-from conftest import SPECIAL_VALUES
 
 
 class TestValidateExponent:
@@ -70,8 +69,22 @@ class TestValidateEpicenter:
         assert validate_epicenter(value) == float(value)
 
     @pytest.mark.parametrize(
-        "value", [0.0, -0.0, 5e-324, 1e-300, 9.9e-11, 1.0, -0.1, 1.5, np.nan, np.inf, -np.inf,
-                  10**400, -(10**400)]
+        "value",
+        [
+            0.0,
+            -0.0,
+            5e-324,
+            1e-300,
+            9.9e-11,
+            1.0,
+            -0.1,
+            1.5,
+            np.nan,
+            np.inf,
+            -np.inf,
+            10**400,
+            -(10**400),
+        ],
     )
     def test_refuses_outside(self, value):
         with pytest.raises(ValueError, match=r"epicenter = .* is outside \[1e-10, 1\)"):
@@ -159,8 +172,11 @@ class TestHugeAndOddNumbers:
     """Integers too large for a float are out of range (``ValueError``), never
     ``OverflowError``, and messages stay short."""
 
-    @pytest.mark.parametrize("n", [10**400, -(10**400), 10**5000, 2**1024],
-                             ids=["10**400", "-10**400", "10**5000", "2**1024"])
+    @pytest.mark.parametrize(
+        "n",
+        [10**400, -(10**400), 10**5000, 2**1024],
+        ids=["10**400", "-10**400", "10**5000", "2**1024"],
+    )
     def test_exponent(self, n):
         with pytest.raises(ValueError, match=r"integer of about \d+ digits is outside") as error:
             validate_exponent(n)
@@ -170,8 +186,9 @@ class TestHugeAndOddNumbers:
         with pytest.raises(ValueError, match=r"not a real number"):
             validate_exponent(np.array(2 + 0j))
 
-    @pytest.mark.parametrize("value", [10**400, -(10**400), 10**5000],
-                             ids=["10**400", "-10**400", "10**5000"])
+    @pytest.mark.parametrize(
+        "value", [10**400, -(10**400), 10**5000], ids=["10**400", "-10**400", "10**5000"]
+    )
     def test_options(self, value):
         with pytest.raises(ValueError, match=r"option a = .*integer of about"):
             check_positive_float("a", value)
@@ -202,12 +219,20 @@ class TestCosineDtypes:
         array, out_dtype, _ = as_cosine_array(np.array([0.5], dtype=">f2"))
         assert array.dtype == np.float32 and out_dtype == np.float16 and out_dtype.isnative
 
-    @pytest.mark.parametrize("t, what", [
-        (None, "got NoneType"), ("0.5", "got str"), (b"1", "got bytes"),
-        (np.datetime64("2020"), "got datetime64"), (object(), "got object"),
-        (np.array(["a"]), "of strings"), (np.array([1], dtype="m8[s]"), "of timedeltas"),
-        ([0.5, None], "one a NoneType"), (np.zeros(2, dtype=[("a", "f4")]), "dtype"),
-    ])
+    @pytest.mark.parametrize(
+        "t, what",
+        [
+            (None, "got NoneType"),
+            ("0.5", "got str"),
+            (b"1", "got bytes"),
+            (np.datetime64("2020"), "got datetime64"),
+            (object(), "got object"),
+            (np.array(["a"]), "of strings"),
+            (np.array([1], dtype="m8[s]"), "of timedeltas"),
+            ([0.5, None], "one a NoneType"),
+            (np.zeros(2, dtype=[("a", "f4")]), "dtype"),
+        ],
+    )
     def test_refuses_what_is_not_real_naming_it(self, t, what):
         with pytest.raises(ValueError, match=r"t must be a real number") as error:
             as_cosine_array(t)

@@ -55,8 +55,9 @@ import errno
 import os
 import secrets
 import stat
+from collections.abc import Callable, Iterable
 from pathlib import Path
-from typing import BinaryIO, Callable, Iterable
+from typing import BinaryIO
 
 from ._json import dumps
 
@@ -95,8 +96,10 @@ def _refusal(path: Path, mode: int) -> OSError:
     if stat.S_ISDIR(mode):
         return IsADirectoryError(errno.EISDIR, os.strerror(errno.EISDIR), str(path))
     kind = (
-        "a block device" if stat.S_ISBLK(mode)
-        else "a socket" if stat.S_ISSOCK(mode)
+        "a block device"
+        if stat.S_ISBLK(mode)
+        else "a socket"
+        if stat.S_ISSOCK(mode)
         else "not a regular file"
     )
     return OSError(
@@ -144,7 +147,8 @@ def _missing_folders(path: Path, folder: Path) -> list[Path]:
             raise _named(error, path, folder) from None
         if not stat.S_ISDIR(mode):
             raise NotADirectoryError(
-                errno.ENOTDIR, f"{os.strerror(errno.ENOTDIR)} ({folder} is not a folder)",
+                errno.ENOTDIR,
+                f"{os.strerror(errno.ENOTDIR)} ({folder} is not a folder)",
                 str(path),
             )
         return missing[::-1]
@@ -309,8 +313,9 @@ def write_text(path, text: str, encoding: str = "utf-8") -> Path:
     return write_bytes(path, text.encode(encoding))
 
 
-def write_json(path, value, indent: int | None = 1,
-               separators: tuple[str, str] | None = None) -> Path:
+def write_json(
+    path, value, indent: int | None = 1, separators: tuple[str, str] | None = None
+) -> Path:
     """Write ``value`` as JSON (numpy values made plain, non-finite floats ``null``) and a
     newline to ``path`` by the module's rule."""
     return write_text(path, dumps(value, indent=indent, separators=separators) + "\n")

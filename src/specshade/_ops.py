@@ -33,6 +33,7 @@ def jitable(function):
         return function
     return register_jitable(function)
 
+
 # The kind under which each numpy ufunc is counted.
 UFUNC_KINDS = {
     "add": "additions",
@@ -97,7 +98,7 @@ class OpCounter:
         self.value = float(value)
         self.tally = tally if tally is not None else {key: 0 for key in COUNT_KEYS}
 
-    def _derive(self, value, kind: str) -> "OpCounter":
+    def _derive(self, value, kind: str) -> OpCounter:
         self.tally[kind] += 1
         return OpCounter(value, self.tally)
 

@@ -74,12 +74,11 @@ def validate_epicenter(epicenter) -> float:
     >>> validate_epicenter(1e-300)
     Traceback (most recent call last):
     ...
-    ValueError: epicenter = 1e-300 is outside [1e-10, 1): the epicenter t**n >= y_e needs 1e-10 <= y_e < 1
+    ValueError: epicenter = 1e-300 is outside [1e-10, 1): the epicenter t**n >= y_e needs ...
     """
     if isinstance(epicenter, (bool, np.bool_)) or not isinstance(epicenter, numbers.Real):
         raise ValueError(
-            f"epicenter = {short_repr(epicenter)} is not a real number in "
-            f"[{EPICENTER_MIN:g}, 1)"
+            f"epicenter = {short_repr(epicenter)} is not a real number in [{EPICENTER_MIN:g}, 1)"
         )
     value = real_as_float(epicenter)
     if not (EPICENTER_MIN <= value < 1.0):
@@ -108,11 +107,15 @@ def validate_choice(value, choices, what: str, *, ignore_case: bool = False):
     """
     for choice in choices:
         same_type = type(value) is type(choice) or (
-            isinstance(value, str) and isinstance(choice, str))
+            isinstance(value, str) and isinstance(choice, str)
+        )
         if same_type and value == choice:
             return choice
-        if ignore_case and isinstance(value, str) and isinstance(choice, str) and (
-            value.lower() == choice.lower()
+        if (
+            ignore_case
+            and isinstance(value, str)
+            and isinstance(choice, str)
+            and (value.lower() == choice.lower())
         ):
             return choice
     shown = ", ".join(repr(choice) for choice in choices)

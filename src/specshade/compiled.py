@@ -187,8 +187,7 @@ def kernel_call(prepared: Prepared, dtype) -> tuple:
     if call is None:
         scalar_type = dtype.type
         args = tuple(
-            _kernel_argument(value, scalar_type, tuples_as_arrays=False)
-            for value in prepared.args
+            _kernel_argument(value, scalar_type, tuples_as_arrays=False) for value in prepared.args
         )
         kernel = kernel_for(prepared.formula, len(args), integer_literals(prepared.args))
         call = (kernel, (scalar_type(0), scalar_type(1), *args))

@@ -174,8 +174,10 @@ def _second_derivative_residue() -> float:
     worst = 0.0
     for n in SECOND_DERIVATIVE_N:
         theta, _ = inflection_point(n)
-        value = n * math.cos(theta) ** (n - 2) * (
-            (n - 1) * math.sin(theta) ** 2 - math.cos(theta) ** 2
+        value = (
+            n
+            * math.cos(theta) ** (n - 2)
+            * ((n - 1) * math.sin(theta) ** 2 - math.cos(theta) ** 2)
         )
         worst = max(worst, abs(value))
     return worst
@@ -209,12 +211,14 @@ def measure_inflection() -> dict:
     }
     for (low, high), band in bands.items():
         recorded[f"max_abs_y_minus_{EPICENTER}_for_n_in_{low}_{high}"] = band
-    recorded.update({
-        "ordinate_increasing_1_1024": increasing,
-        "limit_exp_minus_half": math.exp(-0.5),
-        "max_abs_second_derivative_at_theta_i": _second_derivative_residue(),
-        "facts": facts,
-    })
+    recorded.update(
+        {
+            "ordinate_increasing_1_1024": increasing,
+            "limit_exp_minus_half": math.exp(-0.5),
+            "max_abs_second_derivative_at_theta_i": _second_derivative_residue(),
+            "facts": facts,
+        }
+    )
     return _measurement(
         recorded,
         y=y,
@@ -271,13 +275,9 @@ def measure_max_a_and_operations() -> dict:
     least_error = _policy_squarings(1e-300)
     recorded = {
         "default_policy_max_a": 2 ** max(policy),
-        "default_policy_a_counts": {
-            str(2**j): policy.count(j) for j in sorted(set(policy))
-        },
+        "default_policy_a_counts": {str(2**j): policy.count(j) for j in sorted(set(policy))},
         "least_error_policy_max_a": 2 ** max(least_error),
-        f"least_error_policy_n_with_a_{MAX_A}": sum(
-            1 for j in least_error if j == MAX_SQUARINGS
-        ),
+        f"least_error_policy_n_with_a_{MAX_A}": sum(1 for j in least_error if j == MAX_SQUARINGS),
         f"operation_counts_a_{MAX_A}": operation_counts(
             "pow2-schlick", 256, squarings=MAX_SQUARINGS
         ),
@@ -407,7 +407,9 @@ def lyon_error_profile(n: float, k: int = 2, inner: float = 0.9, floor: float = 
     errors = {}
     for zone, lobe_levels in levels.items():
         t = lobe_levels ** (1.0 / n)
-        errors[zone] = float(np.max(np.abs(specular(t, n, method="lyon", squarings=k) / t**n - 1.0)))
+        errors[zone] = float(
+            np.max(np.abs(specular(t, n, method="lyon", squarings=k) / t**n - 1.0))
+        )
     t_edge = np.array(EPICENTER ** (1.0 / n))
     edge = float(abs(specular(t_edge, n, method="lyon", squarings=k) / EPICENTER - 1.0))
     outside = periphery("lyon", n, EPICENTER, squarings=k)

@@ -26,9 +26,9 @@ from __future__ import annotations
 
 import math
 import sys
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
 
 import matplotlib
 
@@ -170,7 +170,11 @@ def figure_inflection():
     ax.axhline(math.exp(-0.5), color="gray", linestyle="--", linewidth=0.8, label="e^(-1/2)")
     for (low, high), epsilon, color in (((6, 10), 0.03, "orange"), ((10, 23), 0.01, "green")):
         ax.fill_between(
-            [low, high], 0.6 - epsilon, 0.6 + epsilon, color=color, alpha=0.25,
+            [low, high],
+            0.6 - epsilon,
+            0.6 + epsilon,
+            color=color,
+            alpha=0.25,
             label=f"0.6 ± {epsilon}, n in [{low}, {high})",
         )
     ax.set_xscale("log", base=2)
@@ -294,8 +298,13 @@ def _place_labels(figure: Figure, ax, labels, xs, ys, fontsize: float = 7) -> No
     for label, x, y in zip(labels, xs, ys):
         for attempt, (dx, dy) in enumerate(_LABEL_OFFSETS):
             text = ax.annotate(
-                label, (x, y), textcoords="offset points", xytext=(dx, dy), fontsize=fontsize,
-                va="center", ha="left" if dx > 0 else "right",
+                label,
+                (x, y),
+                textcoords="offset points",
+                xytext=(dx, dy),
+                fontsize=fontsize,
+                va="center",
+                ha="left" if dx > 0 else "right",
             )
             text.set_in_layout(False)
             box = text.get_window_extent()
@@ -308,8 +317,12 @@ def _place_labels(figure: Figure, ax, labels, xs, ys, fontsize: float = 7) -> No
                 if not free:  # nowhere free: fall back to the first spot
                     text.remove()
                     text = ax.annotate(
-                        label, (x, y), textcoords="offset points", xytext=_LABEL_OFFSETS[0],
-                        fontsize=fontsize, va="center",
+                        label,
+                        (x, y),
+                        textcoords="offset points",
+                        xytext=_LABEL_OFFSETS[0],
+                        fontsize=fontsize,
+                        va="center",
                     )
                     text.set_in_layout(False)
                     box = text.get_window_extent()
@@ -485,30 +498,66 @@ class FigureSpec:
 
 
 FIGURES: tuple[FigureSpec, ...] = (
-    FigureSpec("fig1_taylor.png", figure_taylor_rise,
-               "Paper's Fig. 1: the 3-term Taylor series of cos^n (n = 16) turns and rises."),
-    FigureSpec("fig2_schlick.png", figure_schlick,
-               "Paper's Fig. 2: Schlick's approximation against cos^n."),
-    FigureSpec("fig3_schlick_error.png", figure_schlick_error,
-               "Paper's Fig. 3: Schlick's maximum relative error on the epicenter against n."),
-    FigureSpec("fig4_inflection.png", figure_inflection,
-               "Paper's Fig. 4: inflection ordinate y(n), the 0.6 line and the paper's bands."),
-    FigureSpec("fig5_scaled_schlick_a.png", figure_scaled_schlick_fit,
-               "Paper's Fig. 5: the minimax a*(n) of formula (3) as reconstructed, and a*/n."),
-    FigureSpec("fig6_pow2_schlick_k.png", figure_pow2_schlick_fit,
-               "Paper's Fig. 6: the minimax k*(n, j) of formula (4) as reconstructed."),
-    FigureSpec("fig7_squarings_policy.png", figure_squarings_policy,
-               "Paper's Fig. 7: a = 2^j for each n, by the default policy and by least error."),
-    FigureSpec("frontier.png", figure_frontier,
-               "Accuracy against cost for every method at n = 64 and n = 256."),
-    FigureSpec("error_vs_n.png", figure_error_vs_n,
-               "Maximum relative error on the epicenter of every approximation against n."),
-    FigureSpec("pow2_families.png", figure_pow2_families,
-               "pow2-schlick against pow2-linear at each fixed number of squarings."),
-    FigureSpec("kuijk_blake_constants.png", figure_kuijk_blake,
-               "Kuijk-Blake with the corrected and the printed constants against cos^n."),
-    FigureSpec("epicenter_errors.png", figure_epicenter_errors,
-               "Relative error across the epicenter at n = 64 for several methods."),
+    FigureSpec(
+        "fig1_taylor.png",
+        figure_taylor_rise,
+        "Paper's Fig. 1: the 3-term Taylor series of cos^n (n = 16) turns and rises.",
+    ),
+    FigureSpec(
+        "fig2_schlick.png",
+        figure_schlick,
+        "Paper's Fig. 2: Schlick's approximation against cos^n.",
+    ),
+    FigureSpec(
+        "fig3_schlick_error.png",
+        figure_schlick_error,
+        "Paper's Fig. 3: Schlick's maximum relative error on the epicenter against n.",
+    ),
+    FigureSpec(
+        "fig4_inflection.png",
+        figure_inflection,
+        "Paper's Fig. 4: inflection ordinate y(n), the 0.6 line and the paper's bands.",
+    ),
+    FigureSpec(
+        "fig5_scaled_schlick_a.png",
+        figure_scaled_schlick_fit,
+        "Paper's Fig. 5: the minimax a*(n) of formula (3) as reconstructed, and a*/n.",
+    ),
+    FigureSpec(
+        "fig6_pow2_schlick_k.png",
+        figure_pow2_schlick_fit,
+        "Paper's Fig. 6: the minimax k*(n, j) of formula (4) as reconstructed.",
+    ),
+    FigureSpec(
+        "fig7_squarings_policy.png",
+        figure_squarings_policy,
+        "Paper's Fig. 7: a = 2^j for each n, by the default policy and by least error.",
+    ),
+    FigureSpec(
+        "frontier.png",
+        figure_frontier,
+        "Accuracy against cost for every method at n = 64 and n = 256.",
+    ),
+    FigureSpec(
+        "error_vs_n.png",
+        figure_error_vs_n,
+        "Maximum relative error on the epicenter of every approximation against n.",
+    ),
+    FigureSpec(
+        "pow2_families.png",
+        figure_pow2_families,
+        "pow2-schlick against pow2-linear at each fixed number of squarings.",
+    ),
+    FigureSpec(
+        "kuijk_blake_constants.png",
+        figure_kuijk_blake,
+        "Kuijk-Blake with the corrected and the printed constants against cos^n.",
+    ),
+    FigureSpec(
+        "epicenter_errors.png",
+        figure_epicenter_errors,
+        "Relative error across the epicenter at n = 64 for several methods.",
+    ),
 )
 
 

@@ -19,6 +19,7 @@ from ..fitting.best import _measure
 
 __all__ = ["FAMILY_GROUPS", "frontier", "target_sweep"]
 
+
 # Each group: (label, method, options(m, j, criterion) for j squarings within m
 # multiplications, or None where none fits).
 def _poly(m, j, criterion):
@@ -31,8 +32,7 @@ def _rational(m, j, criterion):
     if not fits:
         return None
     p, q = fits[0]
-    return {"numerator_degree": p, "denominator_degree": q, "squarings": j,
-            "criterion": criterion}
+    return {"numerator_degree": p, "denominator_degree": q, "squarings": j, "criterion": criterion}
 
 
 def _paper(m, j, criterion):
@@ -88,13 +88,18 @@ def frontier(n: float, criterion: str = "relative", max_multiplications: int = 6
                 found.append((relative if criterion == "relative" else absolute, options))
             if found:
                 error, options = min(found, key=lambda item: item[0])
-                rows.append({"family": label, "multiplications": m, "error": error,
-                             "options": options})
-    relative, absolute = _measure("spherical-gaussian", float(n), {"criterion": criterion},
-                                  0.6)
-    rows.append({"family": "spherical-gaussian (1 exp2)", "multiplications": 1,
-                 "error": relative if criterion == "relative" else absolute,
-                 "options": {"criterion": criterion}})
+                rows.append(
+                    {"family": label, "multiplications": m, "error": error, "options": options}
+                )
+    relative, absolute = _measure("spherical-gaussian", float(n), {"criterion": criterion}, 0.6)
+    rows.append(
+        {
+            "family": "spherical-gaussian (1 exp2)",
+            "multiplications": 1,
+            "error": relative if criterion == "relative" else absolute,
+            "options": {"criterion": criterion},
+        }
+    )
     return rows
 
 
@@ -105,14 +110,16 @@ def _float32_error(method, n, options, criterion) -> float:
         t = t[t.astype(np.float64) >= low]
     else:
         live = 1.0 - 1e-7 ** (1.0 / n)
-        t = np.concatenate([1.0 - live * np.linspace(0.0, 1.0, 20001) ** 2,
-                            np.linspace(0.0, 1.0, 5001)]).astype(np.float32)
+        t = np.concatenate(
+            [1.0 - live * np.linspace(0.0, 1.0, 20001) ** 2, np.linspace(0.0, 1.0, 5001)]
+        ).astype(np.float32)
     from ..lobes import specular
 
     y = specular(t, n, method, backend="numpy", **options).astype(np.float64)
     exact = t.astype(np.float64) ** n
-    return float(np.max(np.abs(y / exact - 1.0)) if criterion == "relative"
-                 else np.max(np.abs(y - exact)))
+    return float(
+        np.max(np.abs(y / exact - 1.0)) if criterion == "relative" else np.max(np.abs(y - exact))
+    )
 
 
 def target_sweep(n_values=range(1, 1025)) -> dict:
@@ -137,14 +144,22 @@ def target_sweep(n_values=range(1, 1025)) -> dict:
             wins[key] = wins.get(key, 0) + 1
             if fit.error > worst64[0]:
                 worst64 = (fit.error, n)
-            options = {"degree": fit.degrees[0], "squarings": fit.squarings,
-                       "criterion": criterion}
+            options = {
+                "degree": fit.degrees[0],
+                "squarings": fit.squarings,
+                "criterion": criterion,
+            }
             single = _float32_error("pow2-poly", float(n), options, criterion)
             if single > worst32[0]:
                 worst32 = (single, n)
-        result[criterion] = {"float64": worst64[0], "float64_n": worst64[1],
-                             "float32": worst32[0], "float32_n": worst32[1], "wins": wins,
-                             "multiplications": sum(configs[0])}
+        result[criterion] = {
+            "float64": worst64[0],
+            "float64_n": worst64[1],
+            "float32": worst32[0],
+            "float32_n": worst32[1],
+            "wins": wins,
+            "multiplications": sum(configs[0]),
+        }
     return result
 
 
@@ -163,13 +178,15 @@ def figure_shipped_errors():
     """
     from matplotlib.figure import Figure
 
-    from ..fitting.family_tables import FAMILY_TABLE_N, tabulated, table_columns
+    from ..fitting.family_tables import FAMILY_TABLE_N, table_columns, tabulated
 
     figure = Figure(figsize=(10, 4))
     axes = figure.subplots(1, 2)
     n = np.array(FAMILY_TABLE_N, dtype=float)
-    for axis, criterion, target, unit in ((axes[0], "relative", 5e-6, 100.0),
-                                          (axes[1], "absolute", 0.5 / 255, 255.0)):
+    for axis, criterion, target, unit in (
+        (axes[0], "relative", 5e-6, 100.0),
+        (axes[1], "absolute", 0.5 / 255, 255.0),
+    ):
         for family, degrees, squarings, column_criterion in table_columns():
             if column_criterion != criterion:
                 continue
@@ -178,8 +195,9 @@ def figure_shipped_errors():
             axis.loglog(n, np.maximum(np.array(errors) * unit, 1e-16), label=label)
         axis.axhline(target * unit, color="black", linestyle="--", label="target")
         axis.set_xlabel("n")
-        axis.set_ylabel("max relative error (%)" if criterion == "relative"
-                        else "max absolute error (1/255)")
+        axis.set_ylabel(
+            "max relative error (%)" if criterion == "relative" else "max absolute error (1/255)"
+        )
         axis.set_title(f"{criterion}: shipped fits")
         axis.legend(fontsize=7)
     figure.tight_layout()
@@ -189,9 +207,9 @@ def figure_shipped_errors():
 def build_beyond_paper(context):
     """The report's section: the shipped fits against both targets, and the best formula
     per budget at a few exponents (read from the shipped tables: no fit is made here)."""
+    from ..fitting.family_tables import tabulated
     from .figures import save_figure
     from .report_parts import Section, _e, _table
-    from ..fitting.family_tables import tabulated
 
     figure, _ = figure_shipped_errors()
     save_figure(figure, context.out_dir / "beyond_paper.png")
@@ -199,17 +217,37 @@ def build_beyond_paper(context):
     rows, data = [], []
     for n in REPORT_EXPONENTS:
         for criterion, multiplications, configs in budgets:
-            fit = min((tabulated("pow2-poly", n, (d,), j, criterion) for d, j in configs),
-                      key=lambda item: item.error)
+            fit = min(
+                (tabulated("pow2-poly", n, (d,), j, criterion) for d, j in configs),
+                key=lambda item: item.error,
+            )
             gaussian = tabulated("spherical-gaussian", n, (), 0, criterion)
-            shown = (lambda e: f"{100 * e:.3g} %") if criterion == "relative" else (
-                lambda e: f"{255 * e:.3g}/255")
-            rows.append([str(n), _e(criterion), str(multiplications),
-                         _e(f"pow2-poly degree {fit.degrees[0]}, j = {fit.squarings}"),
-                         shown(fit.error), shown(gaussian.error)])
-            data.append({"n": n, "criterion": criterion, "multiplications": multiplications,
-                         "degree": fit.degrees[0], "squarings": fit.squarings,
-                         "error": fit.error, "spherical_gaussian_error": gaussian.error})
+            shown = (
+                (lambda e: f"{100 * e:.3g} %")
+                if criterion == "relative"
+                else (lambda e: f"{255 * e:.3g}/255")
+            )
+            rows.append(
+                [
+                    str(n),
+                    _e(criterion),
+                    str(multiplications),
+                    _e(f"pow2-poly degree {fit.degrees[0]}, j = {fit.squarings}"),
+                    shown(fit.error),
+                    shown(gaussian.error),
+                ]
+            )
+            data.append(
+                {
+                    "n": n,
+                    "criterion": criterion,
+                    "multiplications": multiplications,
+                    "degree": fit.degrees[0],
+                    "squarings": fit.squarings,
+                    "error": fit.error,
+                    "spherical_gaussian_error": gaussian.error,
+                }
+            )
     context.write_json("beyond_paper.json", data)
     body = (
         "<p>Division-free lobes b(1 - t)^(2^j), b a minimax-fitted polynomial "
@@ -220,8 +258,18 @@ def build_beyond_paper(context):
         '<figure><img src="beyond_paper.png" alt="shipped fits against n">'
         "<figcaption>Error of each shipped fit against n, with the targets.</figcaption>"
         "</figure>"
-        + _table(["n", "criterion", "multiplications", "best shipped formula", "error",
-                  "spherical Gaussian"], rows, "numbers")
+        + _table(
+            [
+                "n",
+                "criterion",
+                "multiplications",
+                "best shipped formula",
+                "error",
+                "spherical Gaussian",
+            ],
+            rows,
+            "numbers",
+        )
         + '<p>Data: <a href="beyond_paper.json">beyond_paper.json</a>.</p>'
     )
     context.advance("beyond the paper")

@@ -40,7 +40,6 @@ import numpy as np
 from scipy import optimize
 
 from .._validation import validate_choice
-
 from ..lobes.lut import (
     INTERPOLATIONS,
     MAX_SAMPLES,
@@ -138,12 +137,12 @@ def lut_epicenter_error(
     validate_choice(interpolation, INTERPOLATIONS, "interpolation")
     if not 2 <= int(samples) <= MAX_SAMPLES:
         raise ValueError(f"samples = {samples!r} is outside [2, {MAX_SAMPLES}]")
-    n = float(n)
-    row = tabulated_row(int(n), int(samples))
-    t_low = epicenter ** (1.0 / n)
+    exponent = float(n)
+    row = tabulated_row(int(exponent), int(samples))
+    t_low = epicenter ** (1.0 / exponent)
     if interpolation == "nearest":
-        return _nearest_error(row, n, t_low)
-    return _linear_error(row, n, t_low)
+        return _nearest_error(row, exponent, t_low)
+    return _linear_error(row, exponent, t_low)
 
 
 @dataclass(frozen=True)

@@ -126,8 +126,7 @@ CLAIM_STATEMENTS = {
     ),
     # Reference [5] in the introduction.
     "C8": ClaimStatement(
-        "A 2-D lookup table of the distribution function for n in [1, 256] needs more than "
-        "8 MB.",
+        "A 2-D lookup table of the distribution function for n in [1, 256] needs more than 8 MB.",
         "> 8 MB",
     ),
     # Reference [4] in the introduction.

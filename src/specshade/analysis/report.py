@@ -19,13 +19,16 @@ PosixPath('specshade-report/index.html')
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from pathlib import Path
-from typing import Iterable
 
 from .._files import write_text
 from ..lobes import get_method, method_names
 from ..lobes.lut import N_HIGH
 from .claims import evaluate_claims
+from .figures import FIGURES, save_figure
+from .lutsize import PAPER_BOUND_BYTES, lut_size_analysis
+from .metrics import measure
 from .report_parts import (  # noqa: F401 - Progress and the HTML helpers: this module's too
     Progress,
     ReportContext,
@@ -36,9 +39,6 @@ from .report_parts import (  # noqa: F401 - Progress and the HTML helpers: this 
     _percent,
     _table,
 )
-from .figures import FIGURES, save_figure
-from .lutsize import PAPER_BOUND_BYTES, lut_size_analysis
-from .metrics import measure
 
 __all__ = [
     "REPORT_N",
@@ -208,8 +208,18 @@ def build_methods(context: ReportContext) -> Section:
         + "<details><summary>table of every method and n</summary>"
         + _table(
             [
-                "method", "n", "parameters", "max rel. error", "max abs. error", "monotone",
-                "mult.", "div.", "add.", "transc.", "comp.", "reads",
+                "method",
+                "n",
+                "parameters",
+                "max rel. error",
+                "max abs. error",
+                "monotone",
+                "mult.",
+                "div.",
+                "add.",
+                "transc.",
+                "comp.",
+                "reads",
             ],
             detail_rows,
             "numbers",
@@ -246,11 +256,16 @@ def build_lut_size(context: ReportContext) -> Section:
         "the smallest S whose maximum relative error on the epicenter meets the target in the "
         "worst row (n = 256, the steepest) is found by bisection; the error is computed exactly "
         "for the nearest sample and on a dense grid for linear interpolation, then measured "
-        "again by <code>specshade.fit(\"lut\", 256, samples=S, ...)</code>.</p>"
+        'again by <code>specshade.fit("lut", 256, samples=S, ...)</code>.</p>'
         + _table(
             [
-                "interpolation", "target error", "samples S", "size", "more than 8 MiB",
-                "error at n = 256", "same, by specshade.fit",
+                "interpolation",
+                "target error",
+                "samples S",
+                "size",
+                "more than 8 MiB",
+                "error at n = 256",
+                "same, by specshade.fit",
             ],
             rows,
             "numbers",
@@ -340,7 +355,7 @@ def render_html(sections: list[Section]) -> str:
         if i == 0:
             parts.append(f"<nav><ul>{contents}</ul></nav>")
     return (
-        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
+        '<!DOCTYPE html>\n<html lang="en">\n<head>\n<meta charset="utf-8">\n'
         f"<title>specshade report</title>\n<style>{_STYLE}</style>\n</head>\n<body>\n"
         + "\n".join(parts)
         + "\n</body>\n</html>\n"
@@ -389,4 +404,3 @@ def write_report(
     path = write_text(out_dir / "index.html", render_html(sections))
     context.advance("index.html")
     return path
-

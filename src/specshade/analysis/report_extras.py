@@ -139,14 +139,20 @@ def benchmark_section(quick: bool = True, kernel_size: int | None = None, frame_
         head = "".join(
             f"<th>{h}</th>"
             for h in (
-                "method", "n", "numpy (Mvalues/s)", "compiled (Mvalues/s)",
-                "compiled / numpy.power", "of the copy floor", "max rel. error",
+                "method",
+                "n",
+                "numpy (Mvalues/s)",
+                "compiled (Mvalues/s)",
+                "compiled / numpy.power",
+                "of the copy floor",
+                "max rel. error",
             )
         )
         parts = [
             f"<p>{label}</p>",
             f'<table class="numbers"><thead><tr>{head}</tr></thead><tbody>'
-            + "".join(rows) + "</tbody></table>",
+            + "".join(rows)
+            + "</tbody></table>",
         ]
         frames = result.get("frames")
         if frames:

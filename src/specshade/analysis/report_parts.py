@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import html
 import math
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Iterable
 
 from .._files import write_json
 
@@ -67,8 +67,7 @@ def _table(header: Iterable[str], rows: Iterable[Iterable], classes: str = "") -
         "<tr>" + "".join(f"<td>{cell}</td>" for cell in row) + "</tr>" for row in rows
     )
     return (
-        f'<table class="{classes}"><thead><tr>{head}</tr></thead>'
-        f"<tbody>\n{body}\n</tbody></table>"
+        f'<table class="{classes}"><thead><tr>{head}</tr></thead><tbody>\n{body}\n</tbody></table>'
     )
 
 

@@ -133,8 +133,10 @@ def _paired_ratio(reference: list, measured: list) -> float:
 
 def check_count(name: str, value) -> int:
     """A positive integer argument of the benchmark, or ``ValueError`` naming it."""
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or (
-        value < 1
+    if (
+        isinstance(value, (bool, np.bool_))
+        or not isinstance(value, (int, np.integer))
+        or (value < 1)
     ):
         raise ValueError(f"{name} = {value!r} must be a positive integer")
     return int(value)
@@ -229,8 +231,9 @@ def kernel_benchmark(
         for method in methods:
             if method == "lut" and n > 256:
                 continue
-            records.append(_method_record(method, n, t, out, power, floor, repeats, size,
-                                          native_reason, step))
+            records.append(
+                _method_record(method, n, t, out, power, floor, repeats, size, native_reason, step)
+            )
     return {
         "machine": machine_description(),
         "size": int(size),
@@ -267,8 +270,7 @@ def _baselines(n, t, out, copy, copy_timing, repeats, step) -> tuple:
     return record, power, floor
 
 
-def _method_record(method, n, t, out, power, floor, repeats, size, native_reason,
-                   step) -> dict:
+def _method_record(method, n, t, out, power, floor, repeats, size, native_reason, step) -> dict:
     """One method at one exponent: numpy, the kernel, the public call, the native anchor."""
     run = compiled.run_parallel
     prepared = prepare(method, n)
@@ -287,10 +289,13 @@ def _method_record(method, n, t, out, power, floor, repeats, size, native_reason
         budget=PAIR_BUDGET * min(1.0, size / QUICK_SIZE),
     )
     step(f"{method} compiled n={n}")
-    native_fields = {"native": None, "compiled_vs_native": None,
-                     "native_max_abs_difference": None,
-                     "native_vs_compiled_max_abs_difference": None,
-                     "native_matches": None}
+    native_fields = {
+        "native": None,
+        "compiled_vs_native": None,
+        "native_max_abs_difference": None,
+        "native_vs_compiled_max_abs_difference": None,
+        "native_matches": None,
+    }
     if native_reason is None:
         native_fields = _native_fields(method, n, prepared, t, out, repeats)
         step(f"{method} native n={n}")
@@ -314,8 +319,7 @@ def _method_record(method, n, t, out, power, floor, repeats, size, native_reason
     }
 
 
-def _native_fields(method: str, n, prepared, t: np.ndarray, out: np.ndarray,
-                   repeats: int) -> dict:
+def _native_fields(method: str, n, prepared, t: np.ndarray, out: np.ndarray, repeats: int) -> dict:
     """The C loop of ``method`` against the numba kernel, and its result against numpy's."""
     lobe = native.native_lobe(method, n)
     if compiled.numba_available():

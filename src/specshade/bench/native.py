@@ -43,8 +43,15 @@ import numpy as np
 
 from ..codegen import shader_source
 
-FLAGS = ("-O3", "-march=native", "-fopenmp", "-ffp-contract=off", "-fno-fast-math",
-         "-shared", "-fPIC")
+FLAGS = (
+    "-O3",
+    "-march=native",
+    "-fopenmp",
+    "-ffp-contract=off",
+    "-fno-fast-math",
+    "-shared",
+    "-fPIC",
+)
 # glibc's powf, acosf and cosf against numpy's SIMD versions move the lobe by 1.7e-6 at
 # most (see the C tests of specshade.codegen); the benchmark holds them to this.
 TRANSCENDENTAL_BOUND = 1e-5
@@ -125,8 +132,13 @@ def _build(command: list[str], source: str, name: str) -> str:
     library_path = os.path.join(folder, f"{name}.so")
     with open(source_path, "w", encoding="utf-8") as handle:
         handle.write(source)
-    subprocess.run([*command, *FLAGS, "-o", library_path, source_path, "-lm"],
-                   check=True, capture_output=True, text=True, timeout=COMPILE_TIMEOUT)
+    subprocess.run(
+        [*command, *FLAGS, "-o", library_path, source_path, "-lm"],
+        check=True,
+        capture_output=True,
+        text=True,
+        timeout=COMPILE_TIMEOUT,
+    )
     return library_path
 
 
@@ -151,8 +163,10 @@ def availability() -> str | None:
                 _build(command, _PROBE, "probe-" + _digest(shown))
                 reason = None
             except subprocess.CalledProcessError as error:
-                reason = (f"{shown!r} cannot build an OpenMP library with "
-                          f"{' '.join(FLAGS)}: {_first_error(error)}")
+                reason = (
+                    f"{shown!r} cannot build an OpenMP library with "
+                    f"{' '.join(FLAGS)}: {_first_error(error)}"
+                )
             except (OSError, subprocess.TimeoutExpired) as error:
                 reason = f"{shown!r} does not run: {error}"
         _STATE["probes"][key] = reason

@@ -21,7 +21,6 @@ Every bad argument ends the program with one line on stderr,
 1 for anything else.
 """
 
-
 from __future__ import annotations
 
 import sys
@@ -43,10 +42,19 @@ def cli() -> None:
     """Fast, measured approximations of the Blinn/Phong specular lobe t**n."""
 
 
-
-for _command in (methods_command, fit_command, errors_command, tables_command, report_command,
-                 render_command, compare_command, glsl_command, shader_command, bench_command,
-                 best_command):
+for _command in (
+    methods_command,
+    fit_command,
+    errors_command,
+    tables_command,
+    report_command,
+    render_command,
+    compare_command,
+    glsl_command,
+    shader_command,
+    bench_command,
+    best_command,
+):
     cli.add_command(_command)
 
 # --------------------------------------------------------------------------- entry point

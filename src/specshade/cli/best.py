@@ -17,21 +17,56 @@ import click
 
 @click.command("best")
 @click.option("--n", "n_text", required=True, metavar="N", help="The exponent, in [1, 1024].")
-@click.option("--max-mul", "max_mul", required=True, type=int, metavar="M",
-              help="Most multiplications per pixel.")
-@click.option("--max-div", "max_div", default=0, show_default=True, type=int,
-              help="Most divisions per pixel.")
-@click.option("--max-transcendental", "max_transcendental", default=0, show_default=True,
-              type=int, help="Most transcendental calls (pow, exp2, ...) per pixel.")
-@click.option("--criterion", default="relative", show_default=True, metavar="C",
-              help="relative (on the epicenter) or absolute (on [0, 1]).")
-@click.option("--epicenter", type=float, default=0.6, show_default=True,
-              help="Lower bound y_e of the epicenter t**n >= y_e.")
-@click.option("--lang", "language", default="glsl", show_default=True, metavar="L",
-              help="Shader language of the code: c, glsl, hlsl, msl (metal) or wgsl.")
+@click.option(
+    "--max-mul",
+    "max_mul",
+    required=True,
+    type=int,
+    metavar="M",
+    help="Most multiplications per pixel.",
+)
+@click.option(
+    "--max-div",
+    "max_div",
+    default=0,
+    show_default=True,
+    type=int,
+    help="Most divisions per pixel.",
+)
+@click.option(
+    "--max-transcendental",
+    "max_transcendental",
+    default=0,
+    show_default=True,
+    type=int,
+    help="Most transcendental calls (pow, exp2, ...) per pixel.",
+)
+@click.option(
+    "--criterion",
+    default="relative",
+    show_default=True,
+    metavar="C",
+    help="relative (on the epicenter) or absolute (on [0, 1]).",
+)
+@click.option(
+    "--epicenter",
+    type=float,
+    default=0.6,
+    show_default=True,
+    help="Lower bound y_e of the epicenter t**n >= y_e.",
+)
+@click.option(
+    "--lang",
+    "language",
+    default="glsl",
+    show_default=True,
+    metavar="L",
+    help="Shader language of the code: c, glsl, hlsl, msl (metal) or wgsl.",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print JSON instead of text.")
-def best_command(n_text, max_mul, max_div, max_transcendental, criterion, epicenter, language,
-                 as_json) -> None:
+def best_command(
+    n_text, max_mul, max_div, max_transcendental, criterion, epicenter, language, as_json
+) -> None:
     """Print the most accurate lobe formula within a budget of operations, and its code."""
     from .. import shader_source
     from .._json import dumps
@@ -43,9 +78,14 @@ def best_command(n_text, max_mul, max_div, max_transcendental, criterion, epicen
     epicenter = parse_epicenter(epicenter)
     try:
         language_for(language, None)
-        result = best(n, max_multiplications=max_mul, max_divisions=max_div,
-                      max_transcendentals=max_transcendental, criterion=criterion,
-                      epicenter=epicenter)
+        result = best(
+            n,
+            max_multiplications=max_mul,
+            max_divisions=max_div,
+            max_transcendentals=max_transcendental,
+            criterion=criterion,
+            epicenter=epicenter,
+        )
     except ValueError as error:
         raise ArgumentError(str(error)) from None
     code = shader_source(result.method, n, language=language, **result.options)
@@ -54,16 +94,31 @@ def best_command(n_text, max_mul, max_div, max_transcendental, criterion, epicen
         return
     counts = result.operation_counts
     options = ", ".join(f"{k}={v}" for k, v in result.options.items()) or "-"
-    click.echo(f"best formula for n = {n:g} within {max_mul} multiplications, {max_div} "
-               f"divisions, {max_transcendental} transcendentals ({result.criterion} error)")
+    click.echo(
+        f"best formula for n = {n:g} within {max_mul} multiplications, {max_div} "
+        f"divisions, {max_transcendental} transcendentals ({result.criterion} error)"
+    )
     click.echo(f"method      {result.method} ({options})")
     click.echo(f"formula     {result.formula}")
-    click.echo(f"relative    {100 * result.max_relative_error:.4g} % on the epicenter "
-               f"t**n >= {result.epicenter:g}")
+    click.echo(
+        f"relative    {100 * result.max_relative_error:.4g} % on the epicenter "
+        f"t**n >= {result.epicenter:g}"
+    )
     click.echo(f"absolute    {255 * result.max_absolute_error:.4g}/255 on [0, 1]")
-    click.echo("cost        " + ", ".join(
-        f"{counts[key]} {key}" for key in ("multiplications", "fmas", "divisions",
-                                           "additions", "transcendentals", "comparisons")))
+    click.echo(
+        "cost        "
+        + ", ".join(
+            f"{counts[key]} {key}"
+            for key in (
+                "multiplications",
+                "fmas",
+                "divisions",
+                "additions",
+                "transcendentals",
+                "comparisons",
+            )
+        )
+    )
     click.echo(f"\n{code}", nl=not code.endswith("\n"))
 
 
@@ -86,7 +141,8 @@ def family_tables(out_path, n_max, jobs: int) -> None:
     if n_max < full and target.absolute().resolve() == shipped.absolute().resolve():
         raise ArgumentError(
             f"--n-max {n_max} would leave the shipped family tables short of n = {full}; "
-            "give --out PATH")
+            "give --out PATH"
+        )
     check_writable_file(target)
     tables = generate_family_tables(range(1, n_max + 1), n_jobs=jobs)
     written = write_family_tables(tables, target)

@@ -148,7 +148,7 @@ def errors_command(
         ("add", "right"),
         ("transc.", "right"),
     ):
-        table.add_column(column, justify=justify)
+        table.add_column(column, justify=justify)  # type: ignore[arg-type]
     for result in results:
         table.add_row(
             Text(result["method"]),
@@ -180,10 +180,18 @@ def errors_command(
     help="Fit only n = 1..N-MAX, for quick checks; needs --out below the shipped range "
     "(256; with --families, 1024).  [default: 256; with --families, 1024]",
 )
-@click.option("--families", is_flag=True,
-              help="The tables of pow2-poly and spherical-gaussian (n = 1..1024) instead.")
-@click.option("--jobs", type=click.IntRange(-1, 1024), default=-1, show_default=True,
-              help="With --families: joblib workers (-1: one per core).")
+@click.option(
+    "--families",
+    is_flag=True,
+    help="The tables of pow2-poly and spherical-gaussian (n = 1..1024) instead.",
+)
+@click.option(
+    "--jobs",
+    type=click.IntRange(-1, 1024),
+    default=-1,
+    show_default=True,
+    help="With --families: joblib workers (-1: one per core).",
+)
 def tables_command(out_path: Path | None, n_max: int | None, families: bool, jobs: int) -> None:
     """Regenerate the shipped tables of fitted parameters (n = 1..256, epicenter 0.6)."""
     from ..fitting.tables import generate_tables, table_path, write_tables
@@ -194,8 +202,7 @@ def tables_command(out_path: Path | None, n_max: int | None, families: bool, job
         return family_tables(out_path, n_max, jobs)
     n_max = 256 if n_max is None else n_max
     if n_max > 256:
-        raise ArgumentError(f"--n-max {n_max}: the tables cover n = 1..256 (1024 with "
-                            "--families)")
+        raise ArgumentError(f"--n-max {n_max}: the tables cover n = 1..256 (1024 with --families)")
     shipped = table_path()
     target = out_path if out_path is not None else shipped
     if n_max < 256 and target.absolute().resolve() == shipped.absolute().resolve():

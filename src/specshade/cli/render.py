@@ -69,15 +69,29 @@ _scene_option = click.option(
     "GLB).",
 )
 _view_options = [
-    click.option("--view", "view_text", default=None, metavar="X,Y,Z",
-                 help="View direction, from the scene's centre towards the eye "
-                 "(default: the scene's own)."),
-    click.option("--crease-angle", "crease_text", default=None, metavar="DEGREES",
-                 help="For mesh files without normals: edges sharper than this stay sharp "
-                 "(0 to 180; 60 by default)."),
-    click.option("--light", "light_texts", multiple=True, metavar="X,Y,Z",
-                 help="A white directional light from this direction (repeatable); "
-                 "replaces the default lights."),
+    click.option(
+        "--view",
+        "view_text",
+        default=None,
+        metavar="X,Y,Z",
+        help="View direction, from the scene's centre towards the eye (default: the scene's own).",
+    ),
+    click.option(
+        "--crease-angle",
+        "crease_text",
+        default=None,
+        metavar="DEGREES",
+        help="For mesh files without normals: edges sharper than this stay sharp "
+        "(0 to 180; 60 by default).",
+    ),
+    click.option(
+        "--light",
+        "light_texts",
+        multiple=True,
+        metavar="X,Y,Z",
+        help="A white directional light from this direction (repeatable); "
+        "replaces the default lights.",
+    ),
 ]
 
 
@@ -122,12 +136,20 @@ def load_cli_scene(scene_text: str, keywords: dict):
 
 
 _shading_options = [
-    click.option("--shading", type=click.Choice(["phong", "gouraud", "flat"]), default="phong",
-                 show_default=True, help="Per-pixel normals (phong), per-vertex colour, or flat."),
-    click.option("--cosine", type=click.Choice(["half-vector", "reflected"]),
-                 default="half-vector", show_default=True,
-                 help="The lobe's cosine: t = N.H (half-vector, Blinn) or t = R.V (reflected, "
-                 "Phong)."),
+    click.option(
+        "--shading",
+        type=click.Choice(["phong", "gouraud", "flat"]),
+        default="phong",
+        show_default=True,
+        help="Per-pixel normals (phong), per-vertex colour, or flat.",
+    ),
+    click.option(
+        "--cosine",
+        type=click.Choice(["half-vector", "reflected"]),
+        default="half-vector",
+        show_default=True,
+        help="The lobe's cosine: t = N.H (half-vector, Blinn) or t = R.V (reflected, Phong).",
+    ),
     click.option("--normalize", is_flag=True, help="Energy-normalize the highlight."),
 ]
 
@@ -140,21 +162,57 @@ def _with_shading_options(command):
 
 @click.command("render")
 @_scene_option
-@click.option("--method", "method_name", default="pow2-schlick", show_default=True,
-              metavar="M", help="A method name.")
-@click.option("--n", "n_text", default="64", show_default=True, metavar="N",
-              help="Exponent of every material without its own.")
+@click.option(
+    "--method",
+    "method_name",
+    default="pow2-schlick",
+    show_default=True,
+    metavar="M",
+    help="A method name.",
+)
+@click.option(
+    "--n",
+    "n_text",
+    default="64",
+    show_default=True,
+    metavar="N",
+    help="Exponent of every material without its own.",
+)
 @click.option("--size", "size_text", default="640x480", show_default=True, metavar="WxH")
-@click.option("--out", "out_path", required=True,
-              type=click.Path(dir_okay=False, path_type=Path), help="The PNG file to write.")
+@click.option(
+    "--out",
+    "out_path",
+    required=True,
+    type=click.Path(dir_okay=False, path_type=Path),
+    help="The PNG file to write.",
+)
 @_with_shading_options
 @_with_view_options
 @click.option("--cull", is_flag=True, help="Cull back faces.")
-@click.option("--backend", type=click.Choice(["software", "gl"]), default="software",
-              show_default=True, help="specshade's rasterizer or OpenGL (EGL, no display).")
+@click.option(
+    "--backend",
+    type=click.Choice(["software", "gl"]),
+    default="software",
+    show_default=True,
+    help="specshade's rasterizer or OpenGL (EGL, no display).",
+)
 @_option_option
-def render_command(scene, method_name, n_text, size_text, out_path, shading, cosine, normalize,
-                   view_text, crease_text, light_texts, cull, backend, option_pairs) -> None:
+def render_command(
+    scene,
+    method_name,
+    n_text,
+    size_text,
+    out_path,
+    shading,
+    cosine,
+    normalize,
+    view_text,
+    crease_text,
+    light_texts,
+    cull,
+    backend,
+    option_pairs,
+) -> None:
     """Render a scene with one lobe method and write a PNG."""
     record = _method(method_name)
     n = parse_exponent(n_text)
@@ -169,26 +227,59 @@ def render_command(scene, method_name, n_text, size_text, out_path, shading, cos
     prepare(record.name, n, **options)  # the options' values, before the scene is loaded
     check_writable_file(out_path)
     scene = load_cli_scene(scene, scene_keywords)
-    result = render(scene, record.name, n, size=size, shading=shading, cosine=cosine,
-                    normalize=normalize, cull_back_faces=cull, backend=backend, **options)
+    result = render(
+        scene,
+        record.name,
+        n,
+        size=size,
+        shading=shading,
+        cosine=cosine,
+        normalize=normalize,
+        cull_back_faces=cull,
+        backend=backend,
+        **options,
+    )
     written = result.save_png(out_path)
     click.echo(f"wrote {written} ({size[0]}x{size[1]}, {record.name}, n = {_number(n)})")
 
 
 @click.command("compare")
 @_scene_option
-@click.option("--methods", "methods_text", required=True, metavar="M1,M2",
-              help="Method names, or 'all'; each is compared with exact.")
+@click.option(
+    "--methods",
+    "methods_text",
+    required=True,
+    metavar="M1,M2",
+    help="Method names, or 'all'; each is compared with exact.",
+)
 @click.option("--n", "n_text", default="64", show_default=True, metavar="N")
 @click.option("--size", "size_text", default="480x360", show_default=True, metavar="WxH")
-@click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False, path_type=Path),
-              help="Folder for contact_sheet.png and metrics.json.")
+@click.option(
+    "--out",
+    "out_dir",
+    required=True,
+    type=click.Path(file_okay=False, path_type=Path),
+    help="Folder for contact_sheet.png and metrics.json.",
+)
 @_with_shading_options
 @_with_view_options
 @click.option("--save-images", is_flag=True, help="Also write each method's image.")
 @_json_option
-def compare_command(scene, methods_text, n_text, size_text, out_dir, shading, cosine, normalize,
-                    view_text, crease_text, light_texts, save_images, as_json) -> None:
+def compare_command(
+    scene,
+    methods_text,
+    n_text,
+    size_text,
+    out_dir,
+    shading,
+    cosine,
+    normalize,
+    view_text,
+    crease_text,
+    light_texts,
+    save_images,
+    as_json,
+) -> None:
     """Compare methods as pictures: each image beside its difference from exact."""
     from ..render import compare
 
@@ -200,8 +291,17 @@ def compare_command(scene, methods_text, n_text, size_text, out_dir, shading, co
         check_method_arguments(record, n, {})
     check_writable_directory(out_dir)
     scene = load_cli_scene(scene, scene_keywords)
-    report = compare(scene, [record.name for record in records], n, out_dir, size=size,
-                     shading=shading, cosine=cosine, normalize=normalize, save_images=save_images)
+    report = compare(
+        scene,
+        [record.name for record in records],
+        n,
+        out_dir,
+        size=size,
+        shading=shading,
+        cosine=cosine,
+        normalize=normalize,
+        save_images=save_images,
+    )
     if as_json:
         _echo_json(report)
         return

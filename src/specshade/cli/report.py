@@ -29,10 +29,15 @@ from .common import (
     show_default=True,
     help="The directory to write the report into.",
 )
-@click.option("--renders/--no-renders", default=True, show_default=True,
-              help="Include the methods compared as pictures (teapot, spheres).")
-@click.option("--bench/--no-bench", default=True, show_default=True,
-              help="Include a quick benchmark run.")
+@click.option(
+    "--renders/--no-renders",
+    default=True,
+    show_default=True,
+    help="Include the methods compared as pictures (teapot, spheres).",
+)
+@click.option(
+    "--bench/--no-bench", default=True, show_default=True, help="Include a quick benchmark run."
+)
 def report_command(out_dir: Path, renders: bool, bench: bool) -> None:
     """Write the full report (claims, figures, methods, pictures, benchmark) into --out."""
     try:
@@ -53,7 +58,6 @@ def report_command(out_dir: Path, renders: bool, bench: bool) -> None:
     click.echo(f"wrote the report: {index}")
 
 
-
 @click.command("bench")
 @click.option("--quick", is_flag=True, help="2**20 values and 3 repeats instead of 2**24 and 7.")
 @click.option(
@@ -69,12 +73,23 @@ def report_command(out_dir: Path, renders: bool, bench: bool) -> None:
     default=None,
     help="Number of values per kernel run (overrides --quick's size), for quick checks.",
 )
-@click.option("--frames/--no-frames", default=True, show_default=True,
-              help="Also time whole frames of the renderer (teapot and knot).")
-@click.option("--frame-size", "frame_size_text", default="1920x1080", show_default=True,
-              metavar="WxH", help="Frame size of the frame benchmark.")
-def bench_command(quick: bool, json_path: Path | None, size: int | None, frames: bool,
-                  frame_size_text: str) -> None:
+@click.option(
+    "--frames/--no-frames",
+    default=True,
+    show_default=True,
+    help="Also time whole frames of the renderer (teapot and knot).",
+)
+@click.option(
+    "--frame-size",
+    "frame_size_text",
+    default="1920x1080",
+    show_default=True,
+    metavar="WxH",
+    help="Frame size of the frame benchmark.",
+)
+def bench_command(
+    quick: bool, json_path: Path | None, size: int | None, frames: bool, frame_size_text: str
+) -> None:
     """Time every method's numpy and compiled paths beside numpy.power and the copy floor,
     and whole frames of the renderer."""
     from ..bench import run_benchmark, write_json
@@ -94,8 +109,9 @@ def bench_command(quick: bool, json_path: Path | None, size: int | None, frames:
         def report(step_name: str, done: int, total: int) -> None:
             progress.update(task, description=step_name, completed=done, total=total)
 
-        result = run_benchmark(quick=quick, size=size, frames=frames, frame_size=frame_size,
-                               progress=report)
+        result = run_benchmark(
+            quick=quick, size=size, frames=frames, frame_size=frame_size, progress=report
+        )
     _stdout().print(_bench_table(result["kernels"]))
     if "frames" in result:
         _stdout().print(_frames_table(result["frames"]))
@@ -105,8 +121,10 @@ def bench_command(quick: bool, json_path: Path | None, size: int | None, frames:
 
 def _frames_table(frames: dict) -> Table:
     width, height = frames["size"]
-    table = Table(title=f"frame time, {width}x{height}, n = {_number(frames['n'])}, median of "
-                  f"{frames['repeats']}")
+    table = Table(
+        title=f"frame time, {width}x{height}, n = {_number(frames['n'])}, median of "
+        f"{frames['repeats']}"
+    )
     table.add_column("scene", no_wrap=True)
     table.add_column("method", no_wrap=True, min_width=14)
     table.add_column("backend", no_wrap=True)
@@ -116,7 +134,9 @@ def _frames_table(frames: dict) -> Table:
         speedup = record.get("speedup_vs_exact")
         versus_gl = record.get("software_vs_gl")
         table.add_row(
-            record["scene"], record["method"], record["backend"],
+            record["scene"],
+            record["method"],
+            record["backend"],
             f"{1e3 * record['median']:.1f}",
             f"{1e3 * record['low']:.1f}..{1e3 * record['high']:.1f}",
             f"{record['mpixels_per_s']:.1f}",
@@ -128,7 +148,8 @@ def _frames_table(frames: dict) -> Table:
     gl = frames.get("gl", {})
     table.caption = (
         f"GL: {gl.get('renderer') or gl.get('reason')}; GL frames include the read-back"
-        if gl else None
+        if gl
+        else None
     )
     return table
 
@@ -148,15 +169,32 @@ def _bench_table(kernels: dict) -> Table:
         "logical cores"
     )
     table.add_column("method", no_wrap=True, min_width=14)
-    columns = ("n", "numpy", "compiled", "x numpy.power", "of copy floor", "max rel. error",
-               "specular / kernel", "out= / kernel", "numba/C")
+    columns = (
+        "n",
+        "numpy",
+        "compiled",
+        "x numpy.power",
+        "of copy floor",
+        "max rel. error",
+        "specular / kernel",
+        "out= / kernel",
+        "numba/C",
+    )
     for column in columns:
         table.add_column(column, justify="right")
     for n, baseline in kernels["baselines"].items():
-        for name, key in (("numpy.power", "numpy_power"), ("compiled pow", "compiled_pow"),
-                          ("compiled copy", "copy")):
-            table.add_row(f"[dim]{name}[/dim]", n, "", f"{baseline[key]['mvalues_per_s']:.0f}",
-                          *[""] * (len(columns) - 3))
+        for name, key in (
+            ("numpy.power", "numpy_power"),
+            ("compiled pow", "compiled_pow"),
+            ("compiled copy", "copy"),
+        ):
+            table.add_row(
+                f"[dim]{name}[/dim]",
+                n,
+                "",
+                f"{baseline[key]['mvalues_per_s']:.0f}",
+                *[""] * (len(columns) - 3),
+            )
     for record in kernels["methods"]:
         table.add_row(
             record["method"],
@@ -175,8 +213,11 @@ def _bench_table(kernels: dict) -> Table:
         "specular / kernel: specular(t, n, method, backend='numba') over the bare kernel "
         "writing into a new array; out= / kernel: specular(..., out=buffer) over the kernel "
         "writing into a given one (throughput ratios, 1 = no overhead); numba/C: the "
-        + (f"numba kernel over the C export compiled by {native['compiler']} "
-           f"{native['flags']} (throughput ratio; 'differs' where its result is not numpy's)"
-           if not native.get("reason") else f"C export is not measured: {native['reason']}")
+        + (
+            f"numba kernel over the C export compiled by {native['compiler']} "
+            f"{native['flags']} (throughput ratio; 'differs' where its result is not numpy's)"
+            if not native.get("reason")
+            else f"C export is not measured: {native['reason']}"
+        )
     )
     return table

@@ -44,41 +44,86 @@ def shader_arguments(language, version, method_name, n_text, uniform, option_pai
 
 @click.command("glsl")
 @click.option("--method", "method_name", required=True, metavar="M", help="A method name.")
-@click.option("--n", "n_text", default=None, metavar="N",
-              help="The exponent to bake in (not with --uniform).")
-@click.option("--uniform", is_flag=True,
-              help="A variant spec_lobe(float t, float n) that takes n at run time.")
-@click.option("--precision", type=click.Choice(["highp", "mediump"]), default=None,
-              help="Precision qualifiers (none by default).")
-@click.option("--one-minus-t", "one_minus_t", type=click.Choice(["direct", "cross"]),
-              default="direct", show_default=True,
-              help="'cross' also prints spec_lobe_nh(N, H) with 1 - N.H = |NxH|^2/(1 + N.H).")
-@click.option("--arccos", type=click.Choice(["polynomial", "builtin"]), default="polynomial",
-              show_default=True, help="How methods in the angle compute it.")
-@click.option("--version", "version", default="330", show_default=True, metavar="V",
-              help="The GLSL version: 100, '300 es', 330 or 450.")
-@click.option("--out", "out_path", type=click.Path(dir_okay=False, path_type=Path),
-              default=None, help="Write the code here (and a lut's tables beside it, .npy).")
+@click.option(
+    "--n",
+    "n_text",
+    default=None,
+    metavar="N",
+    help="The exponent to bake in (not with --uniform).",
+)
+@click.option(
+    "--uniform",
+    is_flag=True,
+    help="A variant spec_lobe(float t, float n) that takes n at run time.",
+)
+@click.option(
+    "--precision",
+    type=click.Choice(["highp", "mediump"]),
+    default=None,
+    help="Precision qualifiers (none by default).",
+)
+@click.option(
+    "--one-minus-t",
+    "one_minus_t",
+    type=click.Choice(["direct", "cross"]),
+    default="direct",
+    show_default=True,
+    help="'cross' also prints spec_lobe_nh(N, H) with 1 - N.H = |NxH|^2/(1 + N.H).",
+)
+@click.option(
+    "--arccos",
+    type=click.Choice(["polynomial", "builtin"]),
+    default="polynomial",
+    show_default=True,
+    help="How methods in the angle compute it.",
+)
+@click.option(
+    "--version",
+    "version",
+    default="330",
+    show_default=True,
+    metavar="V",
+    help="The GLSL version: 100, '300 es', 330 or 450.",
+)
+@click.option(
+    "--out",
+    "out_path",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="Write the code here (and a lut's tables beside it, .npy).",
+)
 @_option_option
-def glsl_command(method_name, n_text, uniform, precision, one_minus_t, arccos, version,
-                 out_path, option_pairs) -> None:
+def glsl_command(
+    method_name, n_text, uniform, precision, one_minus_t, arccos, version, out_path, option_pairs
+) -> None:
     """Print METHOD as a self-contained GLSL function float spec_lobe(float t)."""
     from ..glsl import export_lobe
 
-    record, n, options = shader_arguments("glsl", version, method_name, n_text, uniform,
-                                          option_pairs, out_path)
-    lobe = export_lobe(record.name, n, uniform=uniform, precision=precision,
-                       one_minus_t=one_minus_t, arccos=arccos, version=version, **options)
+    record, n, options = shader_arguments(
+        "glsl", version, method_name, n_text, uniform, option_pairs, out_path
+    )
+    lobe = export_lobe(
+        record.name,
+        n,
+        uniform=uniform,
+        precision=precision,
+        one_minus_t=one_minus_t,
+        arccos=arccos,
+        version=version,
+        **options,
+    )
     if out_path is None:
         if lobe.textures:
-            raise ArgumentError(f"method {record.name!r} needs a table: give --out FILE so "
-                                "that it can be written beside the code")
+            raise ArgumentError(
+                f"method {record.name!r} needs a table: give --out FILE so "
+                "that it can be written beside the code"
+            )
         click.echo(lobe.code, nl=not lobe.code.endswith("\n"))
         return
     import numpy as np
 
     # Everything is computed: check every path, then write all the files or none.
-    files = {out_path: lobe.code.encode("utf-8")}
+    files: dict = {out_path: lobe.code.encode("utf-8")}
     for sampler, table in lobe.textures.items():
         table_path = out_path.with_name(f"{out_path.stem}.{sampler}.npy")
         check_writable_file(table_path)
@@ -88,24 +133,47 @@ def glsl_command(method_name, n_text, uniform, precision, one_minus_t, arccos, v
 
 
 @click.command("shader")
-@click.option("--lang", "language", default=None, metavar="L",
-              help="c, glsl, hlsl, msl (metal) or wgsl.")
-@click.option("--target", "target", default=None, metavar="T",
-              help="three: an onBeforeCompile patch of three.js's MeshPhongMaterial "
-                   "(JavaScript), instead of --lang.")
+@click.option(
+    "--lang", "language", default=None, metavar="L", help="c, glsl, hlsl, msl (metal) or wgsl."
+)
+@click.option(
+    "--target",
+    "target",
+    default=None,
+    metavar="T",
+    help="three: an onBeforeCompile patch of three.js's MeshPhongMaterial "
+    "(JavaScript), instead of --lang.",
+)
 @click.option("--method", "method_name", required=True, metavar="M", help="A method name.")
-@click.option("--n", "n_text", default=None, metavar="N",
-              help="The exponent to bake in (not with --uniform).")
-@click.option("--uniform", is_flag=True,
-              help="spec_lobe(t, n) with the exponent a run-time argument.")
-@click.option("--version", "version", default=None, metavar="V",
-              help="The language version (GLSL: 100, '300 es', 330, 450; HLSL: 5_0, 6_0).")
+@click.option(
+    "--n",
+    "n_text",
+    default=None,
+    metavar="N",
+    help="The exponent to bake in (not with --uniform).",
+)
+@click.option(
+    "--uniform", is_flag=True, help="spec_lobe(t, n) with the exponent a run-time argument."
+)
+@click.option(
+    "--version",
+    "version",
+    default=None,
+    metavar="V",
+    help="The language version (GLSL: 100, '300 es', 330, 450; HLSL: 5_0, 6_0).",
+)
 @click.option("--fma", is_flag=True, help="Fuse a*b + c into fma (mad in HLSL).")
-@click.option("--out", "out_path", type=click.Path(dir_okay=False, path_type=Path),
-              default=None, help="Write the code here instead of printing it.")
+@click.option(
+    "--out",
+    "out_path",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="Write the code here instead of printing it.",
+)
 @_option_option
-def shader_command(language, target, method_name, n_text, uniform, version, fma, out_path,
-                   option_pairs) -> None:
+def shader_command(
+    language, target, method_name, n_text, uniform, version, fma, out_path, option_pairs
+) -> None:
     """Print METHOD as a function spec_lobe in a shader language, traced from its formula."""
     from ..codegen import shader_source
     from ..codegen.three import TARGETS, three_patch
@@ -116,21 +184,28 @@ def shader_command(language, target, method_name, n_text, uniform, version, fma,
         except ValueError as error:
             raise ArgumentError(str(error)) from None
         if language is not None or version is not None or fma:
-            raise ArgumentError("--target three writes JavaScript with GLSL ES 3.00 inside: "
-                                "give it without --lang, --version and --fma")
+            raise ArgumentError(
+                "--target three writes JavaScript with GLSL ES 3.00 inside: "
+                "give it without --lang, --version and --fma"
+            )
         if uniform:
-            raise ArgumentError("--target three bakes the exponent into the lobe and the "
-                                "material's shininess: give --n N, not --uniform")
-        record, n, options = shader_arguments("glsl", "300 es", method_name, n_text, uniform,
-                                              option_pairs, out_path)
+            raise ArgumentError(
+                "--target three bakes the exponent into the lobe and the "
+                "material's shininess: give --n N, not --uniform"
+            )
+        record, n, options = shader_arguments(
+            "glsl", "300 es", method_name, n_text, uniform, option_pairs, out_path
+        )
         code = three_patch(record.name, n, **options)
     else:
         if language is None:
             raise ArgumentError("give --lang (c, glsl, hlsl, msl or wgsl) or --target three")
-        record, n, options = shader_arguments(language, version, method_name, n_text, uniform,
-                                              option_pairs, out_path)
-        code = shader_source(record.name, n, language=language, version=version, fma=fma,
-                             uniform=uniform, **options)
+        record, n, options = shader_arguments(
+            language, version, method_name, n_text, uniform, option_pairs, out_path
+        )
+        code = shader_source(
+            record.name, n, language=language, version=version, fma=fma, uniform=uniform, **options
+        )
     if out_path is None:
         click.echo(code, nl=not code.endswith("\n"))
         return

@@ -35,8 +35,16 @@ __all__ = [
 ]
 
 
-def shader_source(method: str, n=None, *, language: str, version=None, uniform: bool = False,
-                  fma: bool = False, **options) -> str:
+def shader_source(
+    method: str,
+    n=None,
+    *,
+    language: str,
+    version=None,
+    uniform: bool = False,
+    fma: bool = False,
+    **options,
+) -> str:
     """The lobe of ``method`` at exponent ``n`` as a function ``spec_lobe`` in ``language``.
 
     Parameters
@@ -86,7 +94,7 @@ def shader_source(method: str, n=None, *, language: str, version=None, uniform: 
     >>> shader_source("schlick", 8, language="cuda")
     Traceback (most recent call last):
     ...
-    ValueError: unknown language 'cuda'; valid languages are: c, glsl, hlsl, metal, wgsl (aliases: msl = metal, c99 = c, c++ = c, cpp = c)
+    ValueError: unknown language 'cuda'; valid languages are: c, glsl, hlsl, metal, wgsl ...
     """
     target = language_for(language, version)
     if not isinstance(fma, bool):

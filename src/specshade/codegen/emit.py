@@ -71,14 +71,34 @@ __all__ = ["DEFAULT_VERSIONS", "LANGUAGES", "VERSIONS", "emit", "language_for"]
 
 _SYMBOLS = {"add": "+", "subtract": "-", "multiply": "*", "divide": "/"}
 # Operations written as a function call (where the language has the function).
-_CALLS = ("arccos", "cos", "sin", "arctan", "sqrt", "exp", "exp2", "log", "log2", "floor",
-          "rint", "fma", "clip")
+_CALLS = (
+    "arccos",
+    "cos",
+    "sin",
+    "arctan",
+    "sqrt",
+    "exp",
+    "exp2",
+    "log",
+    "log2",
+    "floor",
+    "rint",
+    "fma",
+    "clip",
+)
 # Operations whose text names an operand twice: that operand gets a variable.
 # The branches of a select get one too, for readability.
-_NAMED_OPERANDS = {"fmax": (0, 1), "fmin": (0, 1), "maximum": (0, 1), "minimum": (0, 1),
-                   "power": (0,), "square": (0,), "clip": (0,), "select": (2, 3),
-                   "gather": (1,)}
-
+_NAMED_OPERANDS = {
+    "fmax": (0, 1),
+    "fmin": (0, 1),
+    "maximum": (0, 1),
+    "minimum": (0, 1),
+    "power": (0,),
+    "square": (0,),
+    "clip": (0,),
+    "select": (2, 3),
+    "gather": (1,),
+}
 
 
 # ---------------------------------------------------------------------------------------------
@@ -103,8 +123,11 @@ def _check_bounds(graph: Graph, found: dict) -> None:
             table, index = node.inputs
             size = table.value.size
             at = found[index]
-            if at.nan or at.low < 0.0 or at.high > size - 1 or (
-                not math.isfinite(at.low) or not math.isfinite(at.high)
+            if (
+                at.nan
+                or at.low < 0.0
+                or at.high > size - 1
+                or (not math.isfinite(at.low) or not math.isfinite(at.high))
             ):
                 raise ValueError(
                     f"a table index may fall outside the {size} entries (it lies in {at})"
@@ -143,8 +166,13 @@ class _Writer:
                     named.add(operand)
         specials = [(graph.clamped, "x"), (graph.result, "y")]
         for node in graph.nodes:  # the run-time exponent, clamped to the method's range
-            if node.op == "fmin" and node.inputs[0].op == "fmax" and (
-                node.inputs[0].inputs[0].op == "input" and node.inputs[0].inputs[0].value == "n"
+            if (
+                node.op == "fmin"
+                and node.inputs[0].op == "fmax"
+                and (
+                    node.inputs[0].inputs[0].op == "input"
+                    and node.inputs[0].inputs[0].value == "n"
+                )
             ):
                 specials.append((node, "exponent"))
         for special, name in specials:
@@ -266,8 +294,11 @@ class _Writer:
         for node in self.order:
             lines.append("    " + self.statement(node))
         output = self.graph.output
-        result = self.names[output] if output in self.order or output.op == "input" else (
-            self.expression(output)[0])
+        result = (
+            self.names[output]
+            if output in self.order or output.op == "input"
+            else (self.expression(output)[0])
+        )
         lines.append(f"    return {result};")
         lines.append("}")
         return "\n".join(lines)
@@ -318,9 +349,8 @@ def emit(graph: Graph, language: Language) -> str:
     return language.wrap(header_lines(graph, language), writer.tables(), writer.function())
 
 
-def writer(graph: Graph, language: Language) -> "_Writer":
+def writer(graph: Graph, language: Language) -> _Writer:
     """The checked writer of ``graph`` in ``language``: ``.tables()`` gives the table
     declarations and ``.function(signature, prologue)`` the function, for callers that
     assemble their own file (:mod:`specshade.glsl.export`)."""
     return _Writer(graph, language)
-

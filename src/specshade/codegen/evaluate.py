@@ -12,14 +12,21 @@ from __future__ import annotations
 
 import itertools
 import math
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
 from .trace import COMPARISONS, TRANSCENDENTAL, Graph, Node
 
-__all__ = ["envelope", "evaluate", "evaluate_all", "fma_float32", "move_by_ulps", "ulp_distance",
-           "ulp_envelope"]
+__all__ = [
+    "envelope",
+    "evaluate",
+    "evaluate_all",
+    "fma_float32",
+    "move_by_ulps",
+    "ulp_distance",
+    "ulp_envelope",
+]
 
 _COMPARE = {"<": np.less, "<=": np.less_equal, ">": np.greater, ">=": np.greater_equal}
 assert set(_COMPARE) == set(COMPARISONS)
@@ -64,14 +71,16 @@ def _apply(node: Node, operands: list, dtype):
     return getattr(np, op)(*operands)
 
 
-def evaluate_all(graph: Graph, t, *, n=None, errors: dict | None = None, dtype=np.float32,
-                 **inputs) -> dict:
+def evaluate_all(
+    graph: Graph, t, *, n=None, errors: dict | None = None, dtype=np.float32, **inputs
+) -> dict:
     """Every node's value: ``{node: array}`` (arguments as for :func:`evaluate`)."""
     return _values(graph, t, n, errors, dtype, inputs, None)
 
 
-def evaluate(graph: Graph, t, *, n=None, errors: dict | None = None, dtype=np.float32,
-             node=None, **inputs) -> np.ndarray:
+def evaluate(
+    graph: Graph, t, *, n=None, errors: dict | None = None, dtype=np.float32, node=None, **inputs
+) -> np.ndarray:
     """The graph's output on the array ``t`` (and ``n``, for a run-time exponent).
 
     Parameters
@@ -113,8 +122,10 @@ def _values(graph, t, n, errors, dtype, inputs, target) -> dict:
     missing = [name for name in names if name not in given]
     unknown = [name for name in given if name not in names]
     if missing or unknown:
-        raise ValueError(f"the graph's inputs are {', '.join(names)}; missing: "
-                         f"{', '.join(missing) or 'none'}, unknown: {', '.join(unknown) or 'none'}")
+        raise ValueError(
+            f"the graph's inputs are {', '.join(names)}; missing: "
+            f"{', '.join(missing) or 'none'}, unknown: {', '.join(unknown) or 'none'}"
+        )
     arrays = np.broadcast_arrays(*(np.asarray(given[name], dtype=dtype) for name in names))
     by_name = {name: np.ascontiguousarray(a) for name, a in zip(names, arrays)}
     shape = arrays[0].shape
@@ -132,8 +143,11 @@ def _values(graph, t, n, errors, dtype, inputs, target) -> dict:
                     moved = value.astype(np.float64) + errors[current](value, operands)
                     value = np.where(np.isfinite(value), moved, value).astype(dtype)
                 value = np.broadcast_to(np.asarray(value, dtype=dtype), shape)
-            values[current] = np.array(np.broadcast_to(value, shape), dtype=dtype) if (
-                current is target) else value
+            values[current] = (
+                np.array(np.broadcast_to(value, shape), dtype=dtype)
+                if (current is target)
+                else value
+            )
             if current is target:
                 break
     return values
@@ -163,8 +177,11 @@ def envelope(
     low = high = evaluate(graph, t, n=n)
     for signs in itertools.product((-1.0, 1.0), repeat=len(nodes)):
         errors = {
-            node: (lambda value, operands, node=node, sign=sign:
-                   sign * np.asarray(error_of(node, value, operands), dtype=np.float64))
+            node: (
+                lambda value, operands, node=node, sign=sign: (
+                    sign * np.asarray(error_of(node, value, operands), dtype=np.float64)
+                )
+            )
             for node, sign in zip(nodes, signs)
         }
         moved = evaluate(graph, t, n=n, errors=errors)
@@ -203,8 +220,11 @@ def ulp_envelope(graph: Graph, t, ulps: dict, *, n=None) -> tuple[np.ndarray, np
     low = high = None
     for steps in itertools.product(*ranges):
         errors = {
-            node: (lambda value, operands, step=step:
-                   move_by_ulps(value, step).astype(np.float64) - value.astype(np.float64))
+            node: (
+                lambda value, operands, step=step: (
+                    move_by_ulps(value, step).astype(np.float64) - value.astype(np.float64)
+                )
+            )
             for node, step in zip(nodes, steps)
         }
         moved = evaluate(graph, t, n=n, errors=errors)

@@ -12,8 +12,16 @@ import numpy as np
 
 from .trace import Graph
 
-__all__ = ["DEFAULT_VERSIONS", "LANGUAGES", "LANGUAGE_ALIASES", "VERSIONS", "Language",
-           "float32_literal", "language_for", "texture_width"]
+__all__ = [
+    "DEFAULT_VERSIONS",
+    "LANGUAGES",
+    "LANGUAGE_ALIASES",
+    "VERSIONS",
+    "Language",
+    "float32_literal",
+    "language_for",
+    "texture_width",
+]
 
 LANGUAGES = ("c", "glsl", "hlsl", "metal", "wgsl")
 # Other names people use for the same languages.
@@ -36,6 +44,7 @@ def texture_width(size: int) -> int:
     """The width of the texture that holds a table of ``size`` entries."""
     return min(TEXTURE_WIDTH, int(size))
 
+
 def float32_literal(value) -> str:
     """``value`` rounded to float32, as ``%.9g`` with a point or an exponent: a literal that
     reads back as the same float32 in every language here (each adds its own suffix).
@@ -48,8 +57,10 @@ def float32_literal(value) -> str:
     with np.errstate(over="ignore", invalid="ignore"):
         single = np.float32(value)
     if not np.isfinite(single):
-        raise ValueError(f"constant {float(value)!r} is not a finite float32: it cannot be written")
-    text = "%.9g" % float(single)
+        raise ValueError(
+            f"constant {float(value)!r} is not a finite float32: it cannot be written"
+        )
+    text = f"{float(single):.9g}"
     if not any(c in text for c in ".e"):
         text += ".0"
     return text
@@ -61,10 +72,22 @@ class Language:
     name = ""
     suffix = ""
     functions = {
-        "arccos": "acos", "cos": "cos", "sin": "sin", "arctan": "atan", "sqrt": "sqrt",
-        "exp": "exp", "exp2": "exp2", "log": "log", "log2": "log2", "power": "pow",
-        "floor": "floor", "rint": "roundEven", "fma": "fma", "maximum": "max",
-        "minimum": "min", "clip": "clamp",
+        "arccos": "acos",
+        "cos": "cos",
+        "sin": "sin",
+        "arctan": "atan",
+        "sqrt": "sqrt",
+        "exp": "exp",
+        "exp2": "exp2",
+        "log": "log",
+        "log2": "log2",
+        "power": "pow",
+        "floor": "floor",
+        "rint": "roundEven",
+        "fma": "fma",
+        "maximum": "max",
+        "minimum": "min",
+        "clip": "clamp",
     }
     # Whether maximum and minimum are written as numpy's selects rather than max()/min()
     exact_extrema = False
@@ -131,7 +154,7 @@ class Language:
 
 def _values_block(values: list[str], indent: str = "    ") -> str:
     lines = [
-        indent + ", ".join(values[i:i + VALUES_PER_LINE])
+        indent + ", ".join(values[i : i + VALUES_PER_LINE])
         for i in range(0, len(values), VALUES_PER_LINE)
     ]
     return ",\n".join(lines)
@@ -145,9 +168,19 @@ class C(Language):
     name = "c"
     suffix = "f"
     functions = {
-        "arccos": "acosf", "cos": "cosf", "sin": "sinf", "arctan": "atanf", "sqrt": "sqrtf",
-        "exp": "expf", "exp2": "exp2f", "log": "logf", "log2": "log2f", "power": "powf",
-        "floor": "floorf", "rint": "rintf", "fma": "fmaf",
+        "arccos": "acosf",
+        "cos": "cosf",
+        "sin": "sinf",
+        "arctan": "atanf",
+        "sqrt": "sqrtf",
+        "exp": "expf",
+        "exp2": "exp2f",
+        "log": "logf",
+        "log2": "log2f",
+        "power": "powf",
+        "floor": "floorf",
+        "rint": "rintf",
+        "fma": "fmaf",
     }
     exact_extrema = True
 
@@ -164,13 +197,15 @@ class C(Language):
         return "static inline " + super().signature(parameters)
 
     def notes(self):
-        return ["C99 and C++: compile with -ffp-contract=off and without -ffast-math, so that",
-                "a * b + c is not fused and NaN is not assumed away."]
+        return [
+            "C99 and C++: compile with -ffp-contract=off and without -ffast-math, so that",
+            "a * b + c is not fused and NaN is not assumed away.",
+        ]
 
     def wrap(self, header, tables, function):
         body = "\n\n".join(tables + [function])
         return (
-            "\n".join(header) + "\n#include <math.h>\n\n#ifdef __cplusplus\nextern \"C\" {\n"
+            "\n".join(header) + '\n#include <math.h>\n\n#ifdef __cplusplus\nextern "C" {\n'
             f"#endif\n\n{body}\n\n#ifdef __cplusplus\n}}\n#endif\n"
         )
 
@@ -183,8 +218,13 @@ class GLSL(Language):
 
     name = "glsl"
 
-    def __init__(self, version, function_name: str = FUNCTION_NAME, precision=None,
-                 table_storage: str = "array"):
+    def __init__(
+        self,
+        version,
+        function_name: str = FUNCTION_NAME,
+        precision=None,
+        table_storage: str = "array",
+    ):
         super().__init__(version, function_name)
         self.precision = precision
         self.table_storage = table_storage
@@ -272,8 +312,10 @@ class HLSL(Language):
 
     def notes(self):
         model = self.version.replace("_", ".")
-        lines = [f"HLSL, shader model {model} (the same text serves 5.0 and 6.x); 'precise':",
-                 "the values are neither fused nor reordered."]
+        lines = [
+            f"HLSL, shader model {model} (the same text serves 5.0 and 6.x); 'precise':",
+            "the values are neither fused nor reordered.",
+        ]
         return lines
 
 
@@ -294,8 +336,10 @@ class Metal(Language):
         return "inline " + super().signature(parameters)
 
     def notes(self):
-        return ["Metal Shading Language: compile with fast math off (mathMode = .safe), which",
-                "may otherwise fuse operations and assume that t is never NaN."]
+        return [
+            "Metal Shading Language: compile with fast math off (mathMode = .safe), which",
+            "may otherwise fuse operations and assume that t is never NaN.",
+        ]
 
 
 class WGSL(Language):

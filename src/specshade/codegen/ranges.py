@@ -107,12 +107,17 @@ def _node_bounds(node: Node, operands: list, is_input: bool) -> Bounds:
         value = float(node.value)
         return Bounds(value, value, math.isnan(value))
     if op == "table":
-        return Bounds(float(np.min(node.value)), float(np.max(node.value)),
-                      bool(np.isnan(node.value).any()))
+        return Bounds(
+            float(np.min(node.value)), float(np.max(node.value)), bool(np.isnan(node.value).any())
+        )
     if op in ("add", "subtract", "multiply", "divide"):
         a, b = operands
-        function = {"add": np.add, "subtract": np.subtract, "multiply": np.multiply,
-                    "divide": np.divide}[op]
+        function = {
+            "add": np.add,
+            "subtract": np.subtract,
+            "multiply": np.multiply,
+            "divide": np.divide,
+        }[op]
         if op == "divide" and b.low <= 0.0 <= b.high:
             return Bounds(-math.inf, math.inf, True)
         low, high, nan = _corners(function, a, b)
@@ -155,15 +160,19 @@ def _node_bounds(node: Node, operands: list, is_input: bool) -> Bounds:
         return _function_bounds(op, operands)
     if op == "select":
         _, _, if_true, if_false = operands
-        return Bounds(min(if_true.low, if_false.low), max(if_true.high, if_false.high),
-                      if_true.nan or if_false.nan)
+        return Bounds(
+            min(if_true.low, if_false.low),
+            max(if_true.high, if_false.high),
+            if_true.nan or if_false.nan,
+        )
     if op == "gather":
         table, _ = operands
         return table
     if op == "clip":
         y, low, high = operands
-        return Bounds(min(max(y.low, low.low), high.high), min(max(y.high, low.low), high.high),
-                      y.nan)
+        return Bounds(
+            min(max(y.low, low.low), high.high), min(max(y.high, low.low), high.high), y.nan
+        )
     raise ValueError(f"no bounds for operation {op!r}")
 
 
@@ -174,8 +183,11 @@ def _function_bounds(op: str, operands: list) -> Bounds:
     """The bounds of a square root, a transcendental function or a power."""
     if op == "sqrt":
         (a,) = operands
-        low = _round(math.sqrt(max(a.low, 0.0))) if math.isfinite(a.low) else (
-            0.0 if a.low < 0 else math.inf)
+        low = (
+            _round(math.sqrt(max(a.low, 0.0)))
+            if math.isfinite(a.low)
+            else (0.0 if a.low < 0 else math.inf)
+        )
         high = _round(math.sqrt(a.high)) if a.high >= 0 else 0.0
         return Bounds(low, high, a.nan or a.low < 0.0)
     if op == "arccos":

@@ -112,14 +112,15 @@ def fuse_multiply_add(graph: Graph) -> Graph:
                     a = negated(a)
                 fused = recorder.add("fma", (a, b, copy(left)))
         if fused is None:
-            fused = recorder.add(node.op, tuple(copy(operand) for operand in node.inputs),
-                                 node.value)
+            fused = recorder.add(
+                node.op, tuple(copy(operand) for operand in node.inputs), node.value
+            )
         copies[node] = fused
     output = copies[graph.output]
     return rebuilt(graph, recorder, copies, output)
 
 
-def rebuilt(graph: Graph, recorder: "_Recorder", copies: dict, output: Node) -> Graph:
+def rebuilt(graph: Graph, recorder: _Recorder, copies: dict, output: Node) -> Graph:
     """A copy of ``graph`` made of ``recorder``'s nodes (``copies`` maps old to new)."""
     kept = _ancestors(output)
     return Graph(

@@ -52,7 +52,8 @@ import {{ ShaderChunk }} from "three";
 
 export const SPECSHADE_METHOD = {method_json};
 export const SPECSHADE_N = {n_json};
-// specshade.shader_source({method_json}, {n_json}, language="glsl", version="300 es"{options_text})
+// specshade.shader_source({method_json}, {n_json}, language="glsl",
+//                         version="300 es"{options_text})
 export const SPECSHADE_LOBE_GLSL = {code_json};
 
 const BLINN_PHONG_POW = {pattern};

@@ -56,7 +56,6 @@ __all__ = [
     "OPERATIONS",
     "TraceError",
     "Traced",
-
     "trace",
     "trace_method",
     "trace_runtime",
@@ -66,11 +65,31 @@ __all__ = [
 # The ufuncs of specshade._ops.UFUNC_KINDS a graph can hold, by numpy's name. float_power
 # is left out: numpy computes it in float64 whatever its arguments.
 UNARY_UFUNCS = (
-    "negative", "square", "reciprocal", "arccos", "cos", "sin", "arctan", "sqrt", "exp",
-    "exp2", "log", "log2", "floor", "rint",
+    "negative",
+    "square",
+    "reciprocal",
+    "arccos",
+    "cos",
+    "sin",
+    "arctan",
+    "sqrt",
+    "exp",
+    "exp2",
+    "log",
+    "log2",
+    "floor",
+    "rint",
 )
 BINARY_UFUNCS = (
-    "add", "subtract", "multiply", "divide", "power", "maximum", "minimum", "fmax", "fmin",
+    "add",
+    "subtract",
+    "multiply",
+    "divide",
+    "power",
+    "maximum",
+    "minimum",
+    "fmax",
+    "fmin",
 )
 assert set(UNARY_UFUNCS + BINARY_UFUNCS) <= set(UFUNC_KINDS)
 
@@ -85,8 +104,10 @@ TRANSCENDENTAL = ("arccos", "cos", "sin", "arctan", "exp", "exp2", "log", "log2"
 #   gather    inputs (table, index): table[int(index)], index integral and in range
 #   clip      inputs (y, low, high): numpy.clip's min(high, max(low, y)), NaN kept
 #   fma       inputs (a, b, c): a * b + c rounded once (made by fuse_multiply_add only)
-OPERATIONS = ("input", "constant", "table", "select", "gather", "clip", "fma") + UNARY_UFUNCS + (
-    BINARY_UFUNCS
+OPERATIONS = (
+    ("input", "constant", "table", "select", "gather", "clip", "fma")
+    + UNARY_UFUNCS
+    + (BINARY_UFUNCS)
 )
 COMPARISONS = ("<", "<=", ">", ">=")
 
@@ -188,8 +209,9 @@ class Graph:
     def formula_nodes(self) -> list:
         """The operations of the formula alone (after the clamp, up to the result)."""
         inside = _ancestors(self.result) - _ancestors(self.clamped)
-        return [node for node in self.nodes if node in inside and node.op not in (
-            "constant", "table")]
+        return [
+            node for node in self.nodes if node in inside and node.op not in ("constant", "table")
+        ]
 
     def count(self, op: str) -> int:
         """How many nodes perform ``op``."""
@@ -294,7 +316,7 @@ class Traced:
             )
         raise TraceError(f"an operand of type {_describe(value)} in a lobe formula")
 
-    def _derive(self, op: str, *operands, value=None) -> "Traced":
+    def _derive(self, op: str, *operands, value=None) -> Traced:
         nodes = [self._operand(operand) for operand in operands]
         return Traced(self.recorder.add(op, nodes, value), self.recorder)
 
@@ -434,8 +456,9 @@ def _select(comparison: str, a, b, if_true, if_false) -> Traced:
     return traced._derive("select", a, b, if_true, if_false, value=comparison)
 
 
-def trace(prepared, *, method: str = "", n: float | None = None, params=None,
-          formula: str = "") -> Graph:
+def trace(
+    prepared, *, method: str = "", n: float | None = None, params=None, formula: str = ""
+) -> Graph:
     """The :class:`Graph` of ``prepared.formula(t, *prepared.args)`` with the guards of
     :func:`specshade.specular` around it.
 
@@ -458,11 +481,19 @@ def trace(prepared, *, method: str = "", n: float | None = None, params=None,
     if not isinstance(clamped, Traced):  # pragma: no cover - clamp_cosine is numpy ufuncs
         raise TraceError("the clamp of t did not record")
     result = prepared.formula(clamped, *prepared.args)
-    return _finish(recorder, (t,), clamped, result, method=method, n=n,
-                   params=dict(params or prepared.params), formula=formula)
+    return _finish(
+        recorder,
+        (t,),
+        clamped,
+        result,
+        method=method,
+        n=n,
+        params=dict(params or prepared.params),
+        formula=formula,
+    )
 
 
-def _finish(recorder: "_Recorder", inputs: tuple, clamped: Traced, result, **fields) -> Graph:
+def _finish(recorder: _Recorder, inputs: tuple, clamped: Traced, result, **fields) -> Graph:
     """The graph of ``result`` with the output guard of :func:`specshade.specular`."""
     t = inputs[0]
     if not isinstance(result, Traced):
@@ -490,8 +521,9 @@ def trace_method(method: str, n, **options) -> Graph:
 
     record = get_method(method)
     prepared = prepare(method, n, **options)
-    return trace(prepared, method=record.name, n=float(n), params=prepared.params,
-                 formula=record.formula)
+    return trace(
+        prepared, method=record.name, n=float(n), params=prepared.params, formula=record.formula
+    )
 
 
 def trace_runtime(method: str, **options) -> Graph:
@@ -527,8 +559,17 @@ def trace_runtime(method: str, **options) -> Graph:
     low, high = record.n_range
     exponent = np.fmin(np.fmax(n, float(low)), float(high))
     result = form.formula(clamped, *form.arguments(exponent))
-    return _finish(recorder, (t, n), clamped, result, method=record.name, n=None,
-                   params=dict(form.params), formula=record.formula, notes=form.notes)
+    return _finish(
+        recorder,
+        (t, n),
+        clamped,
+        result,
+        method=record.name,
+        n=None,
+        params=dict(form.params),
+        formula=record.formula,
+        notes=form.notes,
+    )
 
 
 def method_graph(method: str, n=None, *, uniform: bool = False, **options) -> Graph:

@@ -59,14 +59,19 @@ class BestResult:
     @property
     def error(self) -> float:
         """The error under :attr:`criterion`."""
-        return self.max_relative_error if self.criterion == "relative" else (
-            self.max_absolute_error)
+        return (
+            self.max_relative_error if self.criterion == "relative" else (self.max_absolute_error)
+        )
 
     def to_dict(self) -> dict:
         return {
-            "method": self.method, "options": dict(self.options), "n": self.n,
-            "criterion": self.criterion, "epicenter": self.epicenter,
-            "formula": self.formula, "params": dict(self.params),
+            "method": self.method,
+            "options": dict(self.options),
+            "n": self.n,
+            "criterion": self.criterion,
+            "epicenter": self.epicenter,
+            "formula": self.formula,
+            "params": dict(self.params),
             "max_relative_error": self.max_relative_error,
             "max_absolute_error": self.max_absolute_error,
             "operation_counts": dict(self.operation_counts),
@@ -80,9 +85,13 @@ def _check_budget(name: str, value) -> int:
     return value
 
 
-def candidates(max_multiplications: int, max_divisions: int = 0,
-               max_transcendentals: int = 0, criterion: str = "relative",
-               epicenter: float = 0.6) -> list[tuple[str, dict]]:
+def candidates(
+    max_multiplications: int,
+    max_divisions: int = 0,
+    max_transcendentals: int = 0,
+    criterion: str = "relative",
+    epicenter: float = 0.6,
+) -> list[tuple[str, dict]]:
     """``(method, options)`` of every candidate whose formula fits the budget.
 
     Parameters
@@ -113,19 +122,33 @@ def candidates(max_multiplications: int, max_divisions: int = 0,
             largest = max((sum(pq) for pq in fitting), default=0)
             for p, q in fitting:
                 if sum((p, q)) == largest:
-                    found.append(("pow2-rational", {"numerator_degree": p,
-                                                    "denominator_degree": q,
-                                                    "squarings": j, **family}))
+                    found.append(
+                        (
+                            "pow2-rational",
+                            {
+                                "numerator_degree": p,
+                                "denominator_degree": q,
+                                "squarings": j,
+                                **family,
+                            },
+                        )
+                    )
         if m >= 1:
             found += [("schlick", {}), ("scaled-schlick", {"epicenter": epicenter})]
-            found += [("pow2-schlick", {"squarings": j, "epicenter": epicenter})
-                      for j in PAPER_SQUARINGS if 1 + j <= m]
+            found += [
+                ("pow2-schlick", {"squarings": j, "epicenter": epicenter})
+                for j in PAPER_SQUARINGS
+                if 1 + j <= m
+            ]
     if s >= 1:
         found.append(("exact", {}))
         if m >= 1:
             found.append(("spherical-gaussian", family))
-    found += [("pow2-linear", {"squarings": j, "epicenter": epicenter})
-              for j in PAPER_SQUARINGS if 1 + j <= m]
+    found += [
+        ("pow2-linear", {"squarings": j, "epicenter": epicenter})
+        for j in PAPER_SQUARINGS
+        if 1 + j <= m
+    ]
     return found
 
 
@@ -151,8 +174,15 @@ def _measure(method: str, n: float, options: dict, epicenter: float) -> tuple[fl
     return (measure_lobe(lobe, n, "relative", epicenter), measure_lobe(lobe, n, "absolute"))
 
 
-def best(n, *, max_multiplications: int, max_divisions: int = 0, max_transcendentals: int = 0,
-         criterion: str = "relative", epicenter: float = 0.6) -> BestResult:
+def best(
+    n,
+    *,
+    max_multiplications: int,
+    max_divisions: int = 0,
+    max_transcendentals: int = 0,
+    criterion: str = "relative",
+    epicenter: float = 0.6,
+) -> BestResult:
     r"""The most accurate lobe formula for exponent ``n`` within a budget of operations.
 
     Parameters
@@ -200,14 +230,18 @@ def best(n, *, max_multiplications: int, max_divisions: int = 0, max_transcenden
     scored = []
     for method, options in candidates(m, d, s, criterion, epicenter):
         counts = operation_counts(method, n, **options)
-        if (counts["multiplications"] > m or counts["divisions"] > d
-                or counts["transcendentals"] > s):
+        if (
+            counts["multiplications"] > m
+            or counts["divisions"] > d
+            or counts["transcendentals"] > s
+        ):
             continue
         relative, absolute = _measure(method, n, options, epicenter)
         error = relative if criterion == "relative" else absolute
         total = sum(counts.values())
-        scored.append((error, counts["multiplications"], total, method, options, counts,
-                       relative, absolute))
+        scored.append(
+            (error, counts["multiplications"], total, method, options, counts, relative, absolute)
+        )
     if not scored:
         raise ValueError(
             f"no lobe formula fits max_multiplications = {m}, max_divisions = {d}, "
@@ -220,10 +254,22 @@ def best(n, *, max_multiplications: int, max_divisions: int = 0, max_transcenden
 
     prepared = prepare(method, n, **options)
     counts = dict(counts, fmas=fused_multiply_adds(method, n, **options))
-    considered = [{"method": item[3], "options": dict(item[4]), "error": item[0],
-                   "multiplications": item[1]} for item in scored]
+    considered = [
+        {"method": item[3], "options": dict(item[4]), "error": item[0], "multiplications": item[1]}
+        for item in scored
+    ]
     from ..lobes._base import thawed_value
 
-    return BestResult(method, dict(options), n, criterion, epicenter,
-                      get_method(method).formula, thawed_value(prepared.params), relative,
-                      absolute, counts, considered)
+    return BestResult(
+        method,
+        dict(options),
+        n,
+        criterion,
+        epicenter,
+        get_method(method).formula,
+        thawed_value(prepared.params),
+        relative,
+        absolute,
+        counts,
+        considered,
+    )

@@ -192,8 +192,12 @@ class _Problem:
             # N = p' q - p q' <= 0, linearized in (dp, dq).
             value = p_prime * q - p * q_prime
             gradient = np.concatenate(
-                [dp_rows * q[:, None] - _power_rows(u, dp) * q_prime[:, None],
-                 p_prime[:, None] * _power_rows(u, dq) - p[:, None] * dq_rows], axis=1)
+                [
+                    dp_rows * q[:, None] - _power_rows(u, dp) * q_prime[:, None],
+                    p_prime[:, None] * _power_rows(u, dq) - p[:, None] * dq_rows,
+                ],
+                axis=1,
+            )
             rows.append(gradient)
             limits.append(-value)
             # q >= DENOMINATOR_MIN on all of [0, 1] (linear in the denominator).
@@ -276,8 +280,9 @@ def _feasible(problem, a, u) -> bool:
     return bool(np.all(limits >= -1e-12))
 
 
-def _slp(problem: _Problem, a: np.ndarray, u: np.ndarray, iterations: int = 40,
-         radius: float = 0.25):
+def _slp(
+    problem: _Problem, a: np.ndarray, u: np.ndarray, iterations: int = 40, radius: float = 0.25
+):
     """Sequential linear programming with a trust region (``radius``, relative to each
     coefficient), from ``a``, on the points ``u``."""
     best = _max_error(problem, a, u)
@@ -291,11 +296,13 @@ def _slp(problem: _Problem, a: np.ndarray, u: np.ndarray, iterations: int = 40,
         # the errors it weighs, which reach 1e-8 and less.
         unit = best if best > 0.0 else 1.0
         e, jacobian = e / unit, jacobian / unit
-        a_ub = np.block([
-            [jacobian, -np.ones((u.size, 1))],
-            [-jacobian, -np.ones((u.size, 1))],
-            [mono_a, np.zeros((mono_a.shape[0], 1))],
-        ])
+        a_ub = np.block(
+            [
+                [jacobian, -np.ones((u.size, 1))],
+                [-jacobian, -np.ones((u.size, 1))],
+                [mono_a, np.zeros((mono_a.shape[0], 1))],
+            ]
+        )
         b_ub = np.concatenate([-e, e, mono_b])
         scale = np.maximum(np.abs(a), 1e-3)
         bounds = [(-radius * s, radius * s) for s in scale] + [(0.0, None)]
@@ -345,7 +352,9 @@ def _local_extrema(problem, a, points: int = 4001) -> np.ndarray:
             continue
         result = optimize.minimize_scalar(
             lambda v: -abs(float(problem.error(a, np.array([v]), cut=cut)[0])),
-            bounds=(low, high), method="bounded", options={"xatol": 1e-13 * (high - low)},
+            bounds=(low, high),
+            method="bounded",
+            options={"xatol": 1e-13 * (high - low)},
         )
         found.append(float(result.x))
     return np.array(found)
@@ -387,8 +396,14 @@ RATIONAL_DEGREES = ((1, 1), (2, 1), (1, 2))
 MAX_SQUARINGS = 10
 
 
-def fit_family(family: str, n, degrees=(), squarings: int = 0, criterion: str = "relative",
-               epicenter: float = 0.6) -> FamilyFit:
+def fit_family(
+    family: str,
+    n,
+    degrees=(),
+    squarings: int = 0,
+    criterion: str = "relative",
+    epicenter: float = 0.6,
+) -> FamilyFit:
     r"""The minimax member of ``family`` for ``n``, ``degrees``, ``squarings``, ``criterion``.
 
     Parameters
@@ -430,11 +445,15 @@ def fit_family(family: str, n, degrees=(), squarings: int = 0, criterion: str = 
         validate_choice(family, FAMILIES, "family")
     n = validate_exponent(n)
     degrees = check_degrees(family, degrees)
-    if isinstance(squarings, bool) or not isinstance(squarings, (int, np.integer)) or not (
-        0 <= squarings <= (0 if family == "spherical-gaussian" else MAX_SQUARINGS)
+    if (
+        isinstance(squarings, bool)
+        or not isinstance(squarings, (int, np.integer))
+        or not (0 <= squarings <= (0 if family == "spherical-gaussian" else MAX_SQUARINGS))
     ):
-        raise ValueError(f"squarings = {squarings!r} must be an integer in [0, "
-                         f"{0 if family == 'spherical-gaussian' else MAX_SQUARINGS}]")
+        raise ValueError(
+            f"squarings = {squarings!r} must be an integer in [0, "
+            f"{0 if family == 'spherical-gaussian' else MAX_SQUARINGS}]"
+        )
     criterion = check_criterion(criterion)
     epicenter = validate_epicenter(epicenter) if criterion == "relative" else SCALE_EPICENTER
     return _fit_cached(family, n, degrees, int(squarings), criterion, epicenter)
@@ -445,8 +464,9 @@ def _fit_cached(family, n, degrees, squarings, criterion, epicenter) -> FamilyFi
     return fit_from_starts(family, n, degrees, squarings, criterion, epicenter)[0]
 
 
-def fit_from_starts(family, n, degrees, squarings, criterion, epicenter, starts=(),
-                    relative_start: bool = True):
+def fit_from_starts(
+    family, n, degrees, squarings, criterion, epicenter, starts=(), relative_start: bool = True
+):
     """``(FamilyFit, scaled coefficients, scaled relative coefficients)``: the best of the
     fits from the linear start and from each of ``starts`` (scaled coefficients of a
     neighbouring fit, as :func:`specshade.fitting.family_tables` chains them).
@@ -463,8 +483,7 @@ def fit_from_starts(family, n, degrees, squarings, criterion, epicenter, starts=
             candidates.append(_solve(problem, start))
     if criterion == "absolute" and relative_start:
         relative = _Problem(family, degrees, squarings, n, "relative", SCALE_EPICENTER)
-        relative_start = starts[1] if len(starts) > 1 else None
-        relative_a = _solve(relative, relative_start)[0]
+        relative_a = _solve(relative, starts[1] if len(starts) > 1 else None)[0]
         candidates.append(_solve(problem, relative_a))
     fine = problem.grid(4001)
     a = min((c[0] for c in candidates), key=lambda c: _max_error(problem, c, fine))
@@ -472,6 +491,12 @@ def fit_from_starts(family, n, degrees, squarings, criterion, epicenter, starts=
     cut = cut_point(family, degrees, coefficients, 1.0)
     error = measure_lobe(
         lambda t: family_lobe(family, degrees, squarings, coefficients, cut, 1.0 - t),
-        n, criterion, epicenter)
-    return FamilyFit(family, n, degrees, squarings, criterion, epicenter, coefficients, cut,
-                     error), a, relative_a
+        n,
+        criterion,
+        epicenter,
+    )
+    return (
+        FamilyFit(family, n, degrees, squarings, criterion, epicenter, coefficients, cut, error),
+        a,
+        relative_a,
+    )

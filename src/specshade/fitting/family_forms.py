@@ -24,8 +24,9 @@ _NO_CUT = 2.0  # a cut past x = 1: the base is kept on all of [0, 1]
 
 def _power_rows(u: np.ndarray, degree: int) -> np.ndarray:
     """Columns $u, u^2, \\dots, u^d$."""
-    return np.stack([u**k for k in range(1, degree + 1)], axis=1) if degree else np.zeros(
-        (u.size, 0))
+    return (
+        np.stack([u**k for k in range(1, degree + 1)], axis=1) if degree else np.zeros((u.size, 0))
+    )
 
 
 def _polynomial(u, coefficients):
@@ -186,7 +187,10 @@ def measure_lobe(lobe, n, criterion: str = "relative", epicenter: float = 0.6) -
         low, high = sorted((t[max(i - 1, 0)], t[min(i + 1, t.size - 1)]))
         if high > low:
             result = optimize.minimize_scalar(
-                lambda v: -float(error(np.array([v]))[0]), bounds=(low, high),
-                method="bounded", options={"xatol": 1e-15 + 1e-13 * (high - low)})
+                lambda v: -float(error(np.array([v]))[0]),
+                bounds=(low, high),
+                method="bounded",
+                options={"xatol": 1e-15 + 1e-13 * (high - low)},
+            )
             best = max(best, -float(result.fun))
     return best

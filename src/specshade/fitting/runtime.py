@@ -44,7 +44,6 @@ TABLE_EXPONENTS = np.arange(1.0, 257.0)
 EXTRAPOLATION_EXPONENTS = (300.0, 384.0, 512.0, 640.0, 768.0, 896.0, 1024.0)
 
 
-
 @dataclass(frozen=True)
 class ParameterFit:
     r"""A fitted parameter as a cubic in $1/n$, and what the fit costs.
@@ -117,9 +116,9 @@ def _first_order(method: str, squarings: int | None, n) -> np.ndarray:
 
 def _lobe_errors(method: str, squarings: int | None, n_values, parameters):
     """``(errors, minimax_errors)`` of the lobe on the epicenter at each ``n``."""
+    from ..lobes._forms import fitted_form
     from .minimax import error_extrema
     from .tables import fitted
-    from ..lobes._forms import fitted_form
 
     errors, best = [], []
     for n, p in zip(n_values, parameters, strict=True):

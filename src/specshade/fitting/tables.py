@@ -31,7 +31,7 @@ def _initial_guess(method: str, n: float, squarings: int | None) -> float:
     if method == "scaled-schlick":
         return 1.2 * n
     # Both pow2 forms are $1 - 2^j k (1 - t) + \dots$ near the peak, against $1 - n(1 - t)$.
-    return n / 2.0**squarings
+    return n / 2.0 ** (squarings or 0)
 
 
 def _maker(method: str, n: float, squarings: int | None):
@@ -73,7 +73,7 @@ def load_tables() -> dict:
     return thawed_value(_shipped_tables())
 
 
-load_tables.cache_clear = _shipped_tables.cache_clear
+load_tables.cache_clear = _shipped_tables.cache_clear  # type: ignore[attr-defined]
 
 
 def _table_entry(method: str, n: float, squarings: int | None, epicenter: float):
@@ -134,7 +134,10 @@ def generate_tables(n_values=TABLE_N, progress=None) -> dict:
         parameters, errors = [], []
         for n in n_values:
             p, extrema = solve_minimax(
-                _maker(method, float(n), j), float(n), _initial_guess(method, n, j), TABLE_EPICENTER
+                _maker(method, float(n), j),
+                float(n),
+                _initial_guess(method, n, j),
+                TABLE_EPICENTER,
             )
             parameters.append(p)
             errors.append(extrema.max_relative_error)
@@ -153,7 +156,7 @@ def write_tables(tables: dict, path: Path | None = None) -> Path:
     """Write ``tables`` as compact JSON, atomically (:mod:`specshade._files`)."""
     path = Path(path) if path is not None else table_path()
     write_json(path, tables, indent=None, separators=(",", ":"))
-    load_tables.cache_clear()
+    _shipped_tables.cache_clear()
     _row_index.cache_clear()
     return path
 

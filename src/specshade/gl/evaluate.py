@@ -58,8 +58,9 @@ def _as_texture_rows(values: np.ndarray, components: int) -> tuple[np.ndarray, i
     return padded, width, height
 
 
-def _run(declarations: str, expression: str, inputs: dict, count: int,
-         lobe: GLSLLobe | None) -> np.ndarray:
+def _run(
+    declarations: str, expression: str, inputs: dict, count: int, lobe: GLSLLobe | None
+) -> np.ndarray:
     """Evaluate ``expression`` per texel; ``inputs`` maps a name to ``(count, c)`` float32."""
     with current_gl_context() as context:
         return _run_current(context, declarations, expression, inputs, count, lobe)
@@ -77,8 +78,18 @@ def _run_current(context, declarations, expression, inputs, count, lobe):
             f"    {kind} {name} = texelFetch(input_{name}, ivec2(gl_FragCoord.xy), 0).{swizzle};"
         )
     source = "\n".join(
-        [GLSL_VERSION, *sampler_lines, declarations, "layout(location = 0) out float result;",
-         "void main()", "{", *fetch_lines, f"    result = {expression};", "}", ""]
+        [
+            GLSL_VERSION,
+            *sampler_lines,
+            declarations,
+            "layout(location = 0) out float result;",
+            "void main()",
+            "{",
+            *fetch_lines,
+            f"    result = {expression};",
+            "}",
+            "",
+        ]
     )
     program = _program(context, source)
     created = []

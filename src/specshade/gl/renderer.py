@@ -43,8 +43,8 @@ import numpy as np
 
 from ..glsl import export_lobe
 from ..render.camera import Camera
-from ..render.image import RenderResult
 from ..render.frame import DEFAULT_SIZE, material_exponents, resolve_frame, scene_geometry
+from ..render.image import RenderResult
 from ..render.scene import Scene
 from ..render.shading import energy_normalization
 from .context import ProgramCache, current_gl_context, release_later
@@ -219,7 +219,9 @@ def _shader_sources(lobe, shading: str) -> tuple[str, str]:
         )
         fragment = FRAGMENT_SHADER.format(
             **common,
-            color_inputs=f"{interpolation}in vec3 front_color;\n{interpolation}in vec3 back_color;",
+            color_inputs=(
+                f"{interpolation}in vec3 front_color;\n{interpolation}in vec3 back_color;"
+            ),
             lobe="",
             reflection="",
             fragment_shading=COLOR_FRAGMENT,
@@ -436,8 +438,14 @@ def _set_up_draws(context, scene, geometry, exponents, exported, shading, cosine
         )
         # Faces of one mesh are contiguous in the scene's arrays.
         draws.append(
-            _Draw(program, vertex_array, int(members[0]) * 3, int(members.size) * 3, uniforms,
-                  lobe_source)
+            _Draw(
+                program,
+                vertex_array,
+                int(members[0]) * 3,
+                int(members.size) * 3,
+                uniforms,
+                lobe_source,
+            )
         )
     return draws
 
@@ -466,7 +474,11 @@ def prepare_frame(
     started = time.perf_counter()
     frame = resolve_frame(scene, size, shading, cosine, camera, lights)
     scene, shading, cosine, camera, lights = (
-        frame.scene, frame.shading, frame.cosine, frame.camera, frame.lights
+        frame.scene,
+        frame.shading,
+        frame.cosine,
+        frame.camera,
+        frame.lights,
     )
     width, height = frame.width, frame.height
     if len(lights) > MAX_LIGHTS:
@@ -496,8 +508,9 @@ def prepare_frame(
     prepared_at = time.perf_counter()
 
     with current_gl_context() as context:
-        draws = _set_up_draws(context, scene, geometry, exponents, exported, shading, cosine,
-                              common)
+        draws = _set_up_draws(
+            context, scene, geometry, exponents, exported, shading, cosine, common
+        )
         renderer_name = str(context.info["GL_RENDERER"])
     info = {
         "scene": scene.name,
@@ -591,6 +604,9 @@ def render(
     seconds = dict(info["seconds"])
     seconds.update(draw=finished_at - drawn_at, read_back=read_at - finished_at)
     seconds["total"] = sum(seconds.values())
-    info.update(seconds=seconds, covered_pixels=int(np.count_nonzero(covered)),
-                cull_back_faces=bool(cull_back_faces))
+    info.update(
+        seconds=seconds,
+        covered_pixels=int(np.count_nonzero(covered)),
+        cull_back_faces=bool(cull_back_faces),
+    )
     return RenderResult(linear, frame.camera, frame.scene.labels, info)

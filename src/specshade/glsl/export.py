@@ -66,7 +66,8 @@ Precision qualifiers
 (:func:`specshade.codegen.evaluate.evaluate` with ``dtype=numpy.float16``) over $t$ in
 [0, 1] (and ``n`` over its range): a constant beyond fp16's range (65504), or a lobe that
 is finite in float32 but not in fp16 (an overflow, or a 0/0 where a constant rounds badly;
-a branch that a select discards may overflow, as on the hardware), is refused with ``precision='highp'`` as the way out.
+a branch that a select discards may overflow, as on the hardware), is refused with
+``precision='highp'`` as the way out.
 
 Versions: ``version="330"`` (the default, the GL renderer's), ``"300 es"``, ``"100"``
 (no tables: ES 1.00 cannot read them) and ``"450"``, as :mod:`specshade.codegen.emit`.
@@ -79,12 +80,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..codegen.emit import language_for, texture_width, writer
-from ..codegen.emit import float32_literal, header_lines
+from .._validation import validate_choice
+from ..codegen.emit import float32_literal, header_lines, language_for, texture_width, writer
 from ..codegen.evaluate import evaluate
 from ..codegen.rewrite import rewrite
 from ..codegen.trace import Graph, Node, method_graph, trace
-from .._validation import validate_choice
 from ..lobes import Prepared, canonical_name, get_method
 from ..lobes._forms import arccos_cephes
 from ..lobes.pow2_schlick import RUNTIME_SQUARINGS
@@ -172,14 +172,19 @@ def _check_choice(value, choices, what: str):
 
 def _is_one_minus_x(graph: Graph, node: Node) -> bool:
     left, right = node.inputs
-    return (node.op == "subtract" and right is graph.clamped and left.op == "constant"
-            and float(left.value) == 1.0)
+    return (
+        node.op == "subtract"
+        and right is graph.clamped
+        and left.op == "constant"
+        and float(left.value) == 1.0
+    )
 
 
 def polynomial_arccos(graph: Graph) -> Graph:
     """``graph`` with each $\\arccos$ of the clamped cosine computed by
     :func:`~specshade.lobes._forms.arccos_cephes` (from the graph's own $1 - x$ where it
     has one)."""
+
     def rule(node, operands, inputs):
         if node.op == "arccos" and node.inputs[0] is graph.clamped:
             x = operands[0]
@@ -210,8 +215,9 @@ def cross_form(graph: Graph) -> Graph | None:
     return rewrite(graph, rule, extra_inputs=("s",))
 
 
-def glsl_graph(method: str, n=None, *, uniform: bool = False, arccos: str = "polynomial",
-               **options) -> Graph:
+def glsl_graph(
+    method: str, n=None, *, uniform: bool = False, arccos: str = "polynomial", **options
+) -> Graph:
     """The graph that :func:`export_lobe` prints for ``spec_lobe`` (before the cross form)."""
     _check_choice(arccos, ARCCOS_MODES, "arccos")
     graph = method_graph(method, n, uniform=uniform, **options)
@@ -246,8 +252,8 @@ def _check_fp16(graph: Graph, low: float, high: float) -> None:
     if lost.any():
         raise ValueError(
             f"the lobe is finite in float32 but not in mediump (fp16 overflows, or a "
-            f"constant rounds to a 0/0) at t = {float(np.broadcast_to(t, lost.shape)[lost][0]):.4g}"
-            f"; use precision='highp'"
+            f"constant rounds to a 0/0) at t = "
+            f"{float(np.broadcast_to(t, lost.shape)[lost][0]):.4g}; use precision='highp'"
         )
 
 
@@ -280,8 +286,11 @@ def _exporter_choices(precision, one_minus_t, arccos, lut_storage, name, uniform
     _check_choice(one_minus_t, ONE_MINUS_T_FORMS, "one_minus_t")
     _check_choice(arccos, ARCCOS_MODES, "arccos")
     _check_choice(lut_storage, LUT_STORAGES, "lut_storage")
-    if not isinstance(name, str) or not _IDENTIFIER.match(name) or name.startswith("gl_") or (
-        "__" in name
+    if (
+        not isinstance(name, str)
+        or not _IDENTIFIER.match(name)
+        or name.startswith("gl_")
+        or ("__" in name)
     ):
         raise ValueError(f"name = {name!r} must be a GLSL identifier (no gl_ prefix, no __)")
     if not isinstance(uniform, bool):
@@ -327,8 +336,9 @@ def export_lobe(
                 f"lut_storage='array' holds at most {MAX_BAKED_SAMPLES} samples, not {size}: "
                 f"use lut_storage='texture'"
             )
-    language = language_for("glsl", version, function_name=name, precision=precision,
-                            table_storage=lut_storage)
+    language = language_for(
+        "glsl", version, function_name=name, precision=precision, table_storage=lut_storage
+    )
     low, high = record.n_range
     if precision == "mediump":
         _check_fp16(graph, low, high)
@@ -359,8 +369,11 @@ def export_lobe(
                 f"{q}float s = dot(n_cross_h, n_cross_h);  // 1 - t = s / (1 + t), no "
                 "cancellation",
             ]
-            functions.append(writer(crossed, language).function(
-                signature=f"{q}float {vector_name}({parameters})", prologue=prologue))
+            functions.append(
+                writer(crossed, language).function(
+                    signature=f"{q}float {vector_name}({parameters})", prologue=prologue
+                )
+            )
 
     textures = {}
     if tables and lut_storage == "texture":
@@ -466,7 +479,10 @@ def glsl_arccos(mode: str = "polynomial", name: str = "spec_arccos") -> str:
     angle = graph.result
     bare = Graph(
         nodes=tuple(node for node in graph.nodes if node in _ancestors(angle)),
-        input=graph.input, clamped=graph.clamped, result=angle, output=angle,
+        input=graph.input,
+        clamped=graph.clamped,
+        result=angle,
+        output=angle,
     )
     language = language_for("glsl", "330", function_name=name)
     return writer(bare, language).function() + "\n"

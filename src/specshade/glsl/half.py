@@ -109,8 +109,17 @@ def _unit_pairs(theta: np.ndarray, seed: int) -> tuple[np.ndarray, np.ndarray]:
     return normals, halfways
 
 
-def fp16_lobe(method: str, n, theta, *, one_minus_t: str = "direct", inputs: str = "vectors",
-              seed: int = 1, arccos: str = "polynomial", **options) -> np.ndarray:
+def fp16_lobe(
+    method: str,
+    n,
+    theta,
+    *,
+    one_minus_t: str = "direct",
+    inputs: str = "vectors",
+    seed: int = 1,
+    arccos: str = "polynomial",
+    **options,
+) -> np.ndarray:
     """The lobe at angles ``theta`` as a mediump shader computes it (float16 result).
 
     The graph is the one :func:`specshade.glsl.export_lobe` prints, evaluated with every
@@ -156,9 +165,16 @@ def fp16_lobe(method: str, n, theta, *, one_minus_t: str = "direct", inputs: str
         return evaluate(crossed, t, dtype=HALF, s=squared)
 
 
-def fp16_max_relative_error(method: str, n, *, one_minus_t: str = "direct",
-                            inputs: str = "vectors", samples: int = 4097, epicenter: float = 0.6,
-                            **options) -> float:
+def fp16_max_relative_error(
+    method: str,
+    n,
+    *,
+    one_minus_t: str = "direct",
+    inputs: str = "vectors",
+    samples: int = 4097,
+    epicenter: float = 0.6,
+    **options,
+) -> float:
     r"""Largest $|f_{16}(\theta)/\cos^n\theta - 1|$ on the epicenter $\cos^n\theta \ge$ 0.6."""
     n = float(n)
     theta_high = np.arccos(epicenter ** (1.0 / n))
@@ -182,7 +198,8 @@ def fp16_error_table(cases=FP16_TABLE_CASES, inputs: str = "vectors") -> list[di
                 "options": dict(options),
                 "float64": 100 * fit(method, n, **options).max_relative_error,
                 "fp16_direct": 100 * fp16_max_relative_error(method, n, inputs=inputs, **options),
-                "fp16_cross": 100 * fp16_max_relative_error(
+                "fp16_cross": 100
+                * fp16_max_relative_error(
                     method, n, one_minus_t="cross", inputs=inputs, **options
                 ),
             }

@@ -21,7 +21,6 @@ from functools import lru_cache
 import numpy as np
 
 from .._validation import as_cosine_array, clamp_cosine, short_repr, validate_exponent
-from ._base import LobeMethod, Prepared, RuntimeForm
 from . import (
     chebyshev,
     exact,
@@ -38,6 +37,7 @@ from . import (
     spherical_gaussian,
     taylor,
 )
+from ._base import LobeMethod, Prepared, RuntimeForm
 
 __all__ = [
     "BACKENDS",
@@ -73,7 +73,12 @@ METHODS: dict[str, LobeMethod] = {
 }
 
 # Other spellings people use for the same methods.
-_ALIASES = {"pow": "exact", "blinn": "exact", "formula3": "scaled-schlick", "formula4": "pow2-schlick"}
+_ALIASES = {
+    "pow": "exact",
+    "blinn": "exact",
+    "formula3": "scaled-schlick",
+    "formula4": "pow2-schlick",
+}
 
 BACKENDS = ("auto", "numpy", "numba")
 
@@ -175,9 +180,7 @@ def prepare(method: str, n, **options) -> Prepared:
     return _prepare_cached(record.name, value, frozen)
 
 
-def specular(
-    t, n, method: str = "pow2-schlick", *, backend: str = "auto", out=None, **options
-):
+def specular(t, n, method: str = "pow2-schlick", *, backend: str = "auto", out=None, **options):
     r"""The specular lobe $\approx t^n$ of ``method``, for $t = N \cdot H$.
 
     Parameters
@@ -249,8 +252,9 @@ def specular(
             return compiled.evaluate(prepared, array, out)
         result = compiled.evaluate(prepared, array)
     else:
-        result = _evaluate_numpy(prepared, array, out if out is not None and
-                                 out.dtype == array.dtype else None)
+        result = _evaluate_numpy(
+            prepared, array, out if out is not None and out.dtype == array.dtype else None
+        )
         if result is out:
             return out
     if out is not None:  # float16: computed in float32, rounded into out
@@ -270,8 +274,10 @@ def _evaluate_numpy(prepared: Prepared, array: np.ndarray, out: np.ndarray | Non
     with np.errstate(all="ignore"):
         result = np.asarray(prepared.formula(clamp_cosine(array), *prepared.args))
     if out is None:
-        if result.shape != array.shape or not result.flags.writeable or (
-            result.dtype != array.dtype
+        if (
+            result.shape != array.shape
+            or not result.flags.writeable
+            or (result.dtype != array.dtype)
         ):
             result = np.array(np.broadcast_to(result, array.shape), dtype=array.dtype)
         out = result

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import numbers
+from typing import Any, Callable
 
 import numpy as np
 
@@ -97,8 +98,13 @@ def horner(x, coefficients):
 
 # Cephes' asinf: asin(x) = x + x z P(z), z = x^2, |x| <= 1/2 (S. L. Moshier, Cephes Math
 # Library, asinf.c), highest degree first.
-ASIN_COEFFICIENTS = (4.2163199048e-2, 2.4181311049e-2, 4.5470025998e-2, 7.4953002686e-2,
-                     1.6666752422e-1)
+ASIN_COEFFICIENTS = (
+    4.2163199048e-2,
+    2.4181311049e-2,
+    4.5470025998e-2,
+    7.4953002686e-2,
+    1.6666752422e-1,
+)
 HALF_PI_FLOAT32 = float(np.float32(math.pi / 2))
 
 
@@ -128,8 +134,10 @@ def check_integer_option(name: str, value, low: int, high: int) -> int:
     counts as that integer, a boolean does not."""
     if isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_)):
         value = int(value)
-    elif isinstance(value, (float, np.floating)) and math.isfinite(value) and (
-        float(value).is_integer()
+    elif (
+        isinstance(value, (float, np.floating))
+        and math.isfinite(value)
+        and (float(value).is_integer())
     ):
         value = int(value)
     else:
@@ -141,9 +149,7 @@ def check_integer_option(name: str, value, low: int, high: int) -> int:
     return value
 
 
-def check_real_option(
-    name: str, value, low: float, high: float, low_open: bool = False
-) -> float:
+def check_real_option(name: str, value, low: float, high: float, low_open: bool = False) -> float:
     """Validate a real option in ``[low, high]`` (``(low, high]`` with ``low_open``).
 
     Booleans, strings and other non-numbers are refused, and so are NaN and infinities; an
@@ -165,8 +171,9 @@ def check_positive_float(name: str, value, low: float = 0.0, high: float = float
     """Validate a real option strictly above ``low`` and at most ``high`` (finite)."""
     result = check_real_option(name, value, low, high, low_open=True)
     if not math.isfinite(result):
-        raise ValueError(f"option {name} = {short_repr(value)} must be finite and in "
-                         f"({low:g}, {high:g}]")
+        raise ValueError(
+            f"option {name} = {short_repr(value)} must be finite and in ({low:g}, {high:g}]"
+        )
     return result
 
 
@@ -209,7 +216,7 @@ def pow2_linear_arguments(k, squarings: int) -> tuple:
     return (k, squarings, squaring_floor(squarings))
 
 
-FITTED_FORMS = {
+FITTED_FORMS: dict[str, tuple[Callable[..., Any], Callable[..., tuple]]] = {
     "scaled-schlick": (schlick_quotient, scaled_schlick_arguments),
     "pow2-schlick": (pow2_schlick_form, pow2_schlick_arguments),
     "pow2-linear": (pow2_linear_form, pow2_linear_arguments),
@@ -221,25 +228,30 @@ def fitted_form(method: str, parameter: float, squarings: int | None) -> Prepare
     formula, arguments = FITTED_FORMS[method]
     if squarings is None:
         return Prepared(formula, arguments(parameter), {"a": parameter})
-    return Prepared(formula, arguments(parameter, squarings),
-                    {"k": parameter, "squarings": squarings, "power": 2**squarings})
+    return Prepared(
+        formula,
+        arguments(parameter, squarings),
+        {"k": parameter, "squarings": squarings, "power": 2**squarings},
+    )
 
 
 def interpolated_row(table, n, first_n: float = 1.0) -> tuple:
     r"""Row ``n`` of a table of per-exponent constants, for a run-time ``n``.
 
-    ``table`` is a read-only float32 array of shape ``(rows, columns)`` whose row ``r``
-    holds the constants of exponent ``first_n + r``; the row of a fractional ``n`` is the
-    linear blend of the rows of $\lfloor n floor$ and $\lfloor n floor + 1$ (the last
-    row for the largest ``n``). Written with the operations of a formula (table reads by
-    :func:`~specshade._ops.gather`), so a shader computes it from the same table.
-    Returns one value per column.
+        ``table`` is a read-only float32 array of shape ``(rows, columns)`` whose row ``r``
+        holds the constants of exponent ``first_n + r``; the row of a fractional ``n`` is the
+        linear blend of the rows of $\lfloor n
+    floor$ and $\lfloor n
+    floor + 1$ (the last
+        row for the largest ``n``). Written with the operations of a formula (table reads by
+        :func:`~specshade._ops.gather`), so a shader computes it from the same table.
+        Returns one value per column.
 
-    Examples
-    --------
-    >>> table = np.array([[1.0, 10.0], [2.0, 20.0], [4.0, 40.0]], dtype=np.float32)
-    >>> [float(v) for v in interpolated_row(table, np.float32(2.5))]
-    [3.0, 30.0]
+        Examples
+        --------
+        >>> table = np.array([[1.0, 10.0], [2.0, 20.0], [4.0, 40.0]], dtype=np.float32)
+        >>> [float(v) for v in interpolated_row(table, np.float32(2.5))]
+        [3.0, 30.0]
     """
     rows, columns = table.shape
     flat = table.reshape(-1)
@@ -251,4 +263,3 @@ def interpolated_row(table, n, first_n: float = 1.0) -> tuple:
         + weight * gather(flat, start + float(k + columns))
         for k in range(columns)
     )
-

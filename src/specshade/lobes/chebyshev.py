@@ -26,9 +26,9 @@ from functools import lru_cache
 import numpy as np
 from numpy.polynomial import chebyshev as cheb
 
+from .._ops import where_less
 from ._base import LobeMethod, Prepared, RuntimeForm
 from ._forms import check_integer_option, check_positive_float, clip_unit, horner
-from .._ops import where_less
 
 MAX_DEGREE = 16
 
@@ -181,7 +181,6 @@ def chebyshev_coefficient_fit(degree: int = 6, cutoff: float = 1e-3) -> Coeffici
     return best
 
 
-
 def _runtime(degree: int = 6, cutoff: float = 1e-3) -> RuntimeForm:
     degree, cutoff = _checked(degree, cutoff)
     fit = chebyshev_coefficient_fit(degree, cutoff)
@@ -189,8 +188,10 @@ def _runtime(degree: int = 6, cutoff: float = 1e-3) -> RuntimeForm:
         chebyshev_formula,
         lambda n: chebyshev_runtime_arguments(n, cutoff, fit),
         {"degree": degree, "cutoff": cutoff},
-        (f"Coefficients: Chebyshev series of degree {fit.fit_degree} in 1/n; the lobe moves "
-         f"by at most {fit.max_lobe_deviation:.2g} from the fixed-n one over n in [1, 1024].",),
+        (
+            f"Coefficients: Chebyshev series of degree {fit.fit_degree} in 1/n; the lobe moves "
+            f"by at most {fit.max_lobe_deviation:.2g} from the fixed-n one over n in [1, 1024].",
+        ),
     )
 
 

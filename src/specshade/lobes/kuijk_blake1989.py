@@ -34,9 +34,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._base import LobeMethod, Prepared, RuntimeForm
 from .._ops import where_less
 from .._validation import validate_choice
+from ._base import LobeMethod, Prepared, RuntimeForm
 
 CONSTANTS = ("corrected", "printed")
 

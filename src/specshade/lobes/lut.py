@@ -24,10 +24,10 @@ from functools import lru_cache
 
 import numpy as np
 
-from ._base import LobeMethod, Prepared, RuntimeForm
-from ._forms import check_integer_option
 from .._ops import gather
 from .._validation import validate_choice
+from ._base import LobeMethod, Prepared, RuntimeForm
+from ._forms import check_integer_option
 
 N_LOW = 1.0
 N_HIGH = 256.0
@@ -140,14 +140,14 @@ def _checked(samples, interpolation, high: int = MAX_SAMPLES) -> tuple:
 def _runtime(samples: int = 1024, interpolation: str = "linear") -> RuntimeForm:
     samples, interpolation = _checked(samples, interpolation, RUNTIME_MAX_SAMPLES)
     table = lookup_table(samples).reshape(-1)
-    formula = (lut_runtime_linear_formula if interpolation == "linear"
-               else lut_runtime_nearest_formula)
+    formula = (
+        lut_runtime_linear_formula if interpolation == "linear" else lut_runtime_nearest_formula
+    )
     return RuntimeForm(
         formula,
         lambda n: lut_runtime_arguments(n, table, samples),
         {"samples": samples, "interpolation": interpolation},
-        (f"The whole {int(N_HIGH)} x {samples} table; rows floor(n) and floor(n) + 1 "
-         "blended.",),
+        (f"The whole {int(N_HIGH)} x {samples} table; rows floor(n) and floor(n) + 1 blended.",),
     )
 
 

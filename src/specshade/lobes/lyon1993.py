@@ -35,8 +35,11 @@ def lyon_arguments(n, squarings: int):
 def _prepare(n: float, squarings: int = 2) -> Prepared:
     squarings = check_integer_option("squarings", squarings, 0, MAX_SQUARINGS)
     arguments = lyon_arguments(n, squarings)
-    return Prepared(pow2_linear_form, arguments,
-                    {"squarings": squarings, "power": 2**squarings, "slope": arguments[0]})
+    return Prepared(
+        pow2_linear_form,
+        arguments,
+        {"squarings": squarings, "power": 2**squarings, "slope": arguments[0]},
+    )
 
 
 def _runtime(squarings: int = 2) -> RuntimeForm:

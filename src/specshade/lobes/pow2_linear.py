@@ -31,14 +31,17 @@ def _prepare(
     max_squarings: int = 5,
     epicenter: float = 0.6,
 ) -> Prepared:
-    k, j = prepare_pow2(
-        "pow2-linear", n, k, squarings, target_error, max_squarings, epicenter
-    )
+    k, j = prepare_pow2("pow2-linear", n, k, squarings, target_error, max_squarings, epicenter)
     return fitted_form("pow2-linear", k, j)
 
 
-def _runtime(squarings=None, k=None, target_error=DEFAULT_TARGET_ERROR,
-             max_squarings=DEFAULT_MAX_SQUARINGS, epicenter=0.6):
+def _runtime(
+    squarings=None,
+    k=None,
+    target_error=DEFAULT_TARGET_ERROR,
+    max_squarings=DEFAULT_MAX_SQUARINGS,
+    epicenter=0.6,
+):
     return runtime_pow2("pow2-linear", squarings, k, target_error, max_squarings, epicenter)
 
 

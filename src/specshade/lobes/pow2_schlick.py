@@ -32,16 +32,16 @@ The source paper, formula (4), reconstructed; Schlick (1994).
 
 from __future__ import annotations
 
+from .._validation import validate_epicenter
 from ._base import LobeMethod, Prepared, RuntimeForm
 from ._forms import (
+    FITTED_FORMS,
     check_integer_option,
     check_lobe_parameter,
     check_positive_float,
     fitted_form,
-    FITTED_FORMS,
 )
 from .scaled_schlick import check_runtime_fit
-from .._validation import validate_epicenter
 
 MAX_SQUARINGS = 10
 DEFAULT_TARGET_ERROR = 1.0 / 255.0
@@ -79,8 +79,10 @@ def runtime_pow2(name, squarings, k, target_error, max_squarings, epicenter):
     from ..fitting.runtime import parameter_fit, parameter_notes, runtime_parameter
 
     check_runtime_fit(name, "k", k, epicenter)
-    for option, value, default in (("target_error", target_error, DEFAULT_TARGET_ERROR),
-                                   ("max_squarings", max_squarings, DEFAULT_MAX_SQUARINGS)):
+    for option, value, default in (
+        ("target_error", target_error, DEFAULT_TARGET_ERROR),
+        ("max_squarings", max_squarings, DEFAULT_MAX_SQUARINGS),
+    ):
         if value != default:
             raise ValueError(
                 f"option {option} picks j for one n; with a run-time n, j is option squarings"
@@ -97,8 +99,13 @@ def runtime_pow2(name, squarings, k, target_error, max_squarings, epicenter):
     )
 
 
-def _runtime(squarings=None, k=None, target_error=DEFAULT_TARGET_ERROR,
-             max_squarings=DEFAULT_MAX_SQUARINGS, epicenter=0.6) -> RuntimeForm:
+def _runtime(
+    squarings=None,
+    k=None,
+    target_error=DEFAULT_TARGET_ERROR,
+    max_squarings=DEFAULT_MAX_SQUARINGS,
+    epicenter=0.6,
+) -> RuntimeForm:
     return runtime_pow2("pow2-schlick", squarings, k, target_error, max_squarings, epicenter)
 
 
@@ -110,9 +117,7 @@ def _prepare(
     max_squarings: int = DEFAULT_MAX_SQUARINGS,
     epicenter: float = 0.6,
 ) -> Prepared:
-    k, j = prepare_pow2(
-        "pow2-schlick", n, k, squarings, target_error, max_squarings, epicenter
-    )
+    k, j = prepare_pow2("pow2-schlick", n, k, squarings, target_error, max_squarings, epicenter)
     return fitted_form("pow2-schlick", k, j)
 
 

@@ -29,9 +29,9 @@ import math
 
 import numpy as np
 
+from .._ops import literal, where_less
 from ._base import LobeMethod, Prepared, RuntimeForm
 from ._forms import check_integer_option, square_repeatedly, squaring_floor
-from .._ops import literal, where_less
 
 HALF_PI = 0.5 * math.pi
 MAX_K = 1024
@@ -95,8 +95,10 @@ def _runtime(squarings: int | None = None) -> RuntimeForm:
             power_angle_runtime_formula,
             power_angle_runtime_arguments,
             {},
-            ("k: the power of two at or above sqrt(n), by doublings; one squaring per power "
-             "of two below k.",),
+            (
+                "k: the power of two at or above sqrt(n), by doublings; one squaring per power "
+                "of two below k.",
+            ),
         )
     k = _checked_power(squarings)
     floor = squaring_floor(squarings)

@@ -22,6 +22,7 @@ The source paper, formula (3); Schlick (1994).
 
 from __future__ import annotations
 
+from .._validation import validate_epicenter
 from ._base import LobeMethod, Prepared, RuntimeForm
 from ._forms import (
     check_lobe_parameter,
@@ -29,7 +30,6 @@ from ._forms import (
     scaled_schlick_arguments,
     schlick_quotient,
 )
-from .._validation import validate_epicenter
 
 
 def _prepare(n: float, a: float | None = None, epicenter: float = 0.6) -> Prepared:

@@ -110,8 +110,12 @@ def _runtime(terms: int = 3) -> RuntimeForm:
     def arguments(n):
         return (tuple(polynomial_of_n(n, p) for p in reversed(polynomials)),)
 
-    return RuntimeForm(taylor_formula, arguments, {"terms": terms},
-                       ("g_m(n): Miller's recurrence as exact polynomials in n.",))
+    return RuntimeForm(
+        taylor_formula,
+        arguments,
+        {"terms": terms},
+        ("g_m(n): Miller's recurrence as exact polynomials in n.",),
+    )
 
 
 def _prepare(n: float, terms: int = 3) -> Prepared:

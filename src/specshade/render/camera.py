@@ -203,6 +203,11 @@ def frame_bounds(
     highest corner, world coordinates): :func:`frame_points` of its eight corners."""
     bounds = np.asarray(bounds, dtype=np.float64)
     corners = np.array(
-        [[bounds[i, 0], bounds[j, 1], bounds[k, 2]] for i in (0, 1) for j in (0, 1) for k in (0, 1)]
+        [
+            [bounds[i, 0], bounds[j, 1], bounds[k, 2]]
+            for i in (0, 1)
+            for j in (0, 1)
+            for k in (0, 1)
+        ]
     )
     return frame_points(corners, aspect, direction, up, field_of_view, margin)

@@ -132,8 +132,9 @@ def compare(
     out_dir = Path(os.fspath(out_dir))
     if out_dir.exists() and not out_dir.is_dir():
         raise ValueError(f"out_dir {out_dir} exists and is not a folder")
-    settings: dict = dict(n=n, size=(width, height), shading=shading, cosine=cosine,
-                          normalize=normalize)
+    settings: dict = dict(
+        n=n, size=(width, height), shading=shading, cosine=cosine, normalize=normalize
+    )
     reference = render(scene, REFERENCE_METHOD, **settings)
     camera = reference.camera
     results = {}

@@ -51,8 +51,13 @@ DEFAULT_SIDES = 64
 MAX_VERTICES = 1 << 22
 
 
-def knot_curve(t, p: int = KNOT_P, q: int = KNOT_Q, major: float = KNOT_MAJOR_RADIUS,
-               minor: float = KNOT_MINOR_RADIUS):
+def knot_curve(
+    t,
+    p: int = KNOT_P,
+    q: int = KNOT_Q,
+    major: float = KNOT_MAJOR_RADIUS,
+    minor: float = KNOT_MINOR_RADIUS,
+):
     """$C(t)$, $C'(t)$ and $C''(t)$ of the torus knot, each ``(len(t), 3)``."""
     t = np.asarray(t, dtype=np.float64)
     cos_p, sin_p = np.cos(p * t), np.sin(p * t)
@@ -82,8 +87,13 @@ def _check_count(value, what: str, low: int) -> int:
     return int(value)
 
 
-def knot_mesh(segments: int = DEFAULT_SEGMENTS, sides: int = DEFAULT_SIDES,
-              p: int = KNOT_P, q: int = KNOT_Q, material=None) -> Mesh:
+def knot_mesh(
+    segments: int = DEFAULT_SEGMENTS,
+    sides: int = DEFAULT_SIDES,
+    p: int = KNOT_P,
+    q: int = KNOT_Q,
+    material=None,
+) -> Mesh:
     """The tube around the $(p, q)$ torus knot, ``segments`` rings of ``sides`` vertices.
 
     Parameters

@@ -89,8 +89,9 @@ def material_from_trimesh(geometry) -> Material:
             diffuse=diffuse,
             specular=specular if specular is not None else defaults.specular,
             k_s=1.0 if specular is not None else defaults.k_s,
-            exponent=_clamp_exponent(float(exponent)) if exponent is not None and _is_number(
-                exponent) else None,
+            exponent=_clamp_exponent(float(exponent))
+            if exponent is not None and _is_number(exponent)
+            else None,
             name=name,
         )
     base = getattr(source, "baseColorFactor", None)

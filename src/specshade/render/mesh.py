@@ -52,7 +52,12 @@ DEFAULT_WELD_TOLERANCE = 1e-4
 MAX_COORDINATE = 1e150
 MESH_EXTENSIONS = (".obj", ".ply", ".stl", ".glb", ".gltf", ".off")
 FORMAT_NAMES = {
-    "obj": "OBJ", "ply": "PLY", "stl": "STL", "glb": "GLB", "gltf": "glTF", "off": "OFF"
+    "obj": "OBJ",
+    "ply": "PLY",
+    "stl": "STL",
+    "glb": "GLB",
+    "gltf": "glTF",
+    "off": "OFF",
 }
 
 
@@ -90,7 +95,7 @@ class Mesh:
         bounds.setflags(write=False)
         return bounds
 
-    def with_material(self, material) -> "Mesh":
+    def with_material(self, material) -> Mesh:
         """The same mesh with another material."""
         return replace(self, material=material)
 
@@ -259,8 +264,12 @@ def closed_grid_corners(segments: int, sides: int) -> tuple[np.ndarray, ...]:
     """
     i, j = np.meshgrid(np.arange(segments), np.arange(sides), indexing="ij")
     following_i, following_j = (i + 1) % segments, (j + 1) % sides
-    return (i * sides + j, following_i * sides + j, following_i * sides + following_j,
-            i * sides + following_j)
+    return (
+        i * sides + j,
+        following_i * sides + j,
+        following_i * sides + following_j,
+        i * sides + following_j,
+    )
 
 
 def check_weld_tolerance(weld_tolerance) -> float:

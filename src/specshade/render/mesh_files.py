@@ -36,6 +36,7 @@ from .mesh import (
     make_mesh,
 )
 
+
 def load_mesh_file(
     path,
     *,
@@ -85,8 +86,15 @@ def load_mesh_file(
     for node in loaded.graph.nodes_geometry:
         try:
             mesh = _node_mesh(
-                loaded, node, path, carried_normals, normals, material,
-                crease_angle=crease_angle, weighting=weighting, weld_tolerance=weld_tolerance,
+                loaded,
+                node,
+                path,
+                carried_normals,
+                normals,
+                material,
+                crease_angle=crease_angle,
+                weighting=weighting,
+                weld_tolerance=weld_tolerance,
             )
         except ValueError as error:
             raise ValueError(f"mesh file {path}: {error}") from None
@@ -100,7 +108,6 @@ def load_mesh_file(
 def _node_mesh(loaded, node, path, carried_normals, normals, material, **options):
     """The :class:`Mesh` of one scene node, or ``None`` for a node without triangles."""
     import trimesh
-
 
     transform, geometry_name = loaded.graph[node]
     geometry = loaded.geometry[geometry_name]
@@ -165,9 +172,7 @@ def _read_mesh_file(path: Path) -> bytes:
         try:
             data = file.read()
         except OSError as error:
-            raise ValueError(
-                f"cannot read mesh file {path}: {error.strerror or error}"
-            ) from None
+            raise ValueError(f"cannot read mesh file {path}: {error.strerror or error}") from None
     if not data.strip():
         raise ValueError(f"mesh file {path} is empty")
     return data
@@ -314,7 +319,7 @@ def _decode_text(data: bytes, path: Path, label: str) -> str:
                     f"with a {codec.upper()} byte-order mark but is not {codec.upper()} ({error})"
                 ) from None
     if data.startswith(codecs.BOM_UTF8):
-        data = data[len(codecs.BOM_UTF8):]
+        data = data[len(codecs.BOM_UTF8) :]
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError:
@@ -364,14 +369,17 @@ def _checked_obj_text(data: bytes, path: Path) -> str:
 def _plain_obj_text(text: str) -> str | None:
     """A file of plain lines with its ``mtllib`` first, or ``None`` where an index is out of
     range (the line-by-line checks then find the line)."""
-    counts = {kind: text.count(f"\n{kind} ") + text.startswith(f"{kind} ")
-              for kind in ("v", "vt", "vn")}
+    counts = {
+        kind: text.count(f"\n{kind} ") + text.startswith(f"{kind} ") for kind in ("v", "vt", "vn")
+    }
     faces = " ".join(re.findall(r"^f (.*)$", text, re.M))
     if "/" not in faces:  # vertex indices alone, the usual case: parsed in one call
         indices: dict = {"v": np.fromstring(faces, dtype=np.int64, sep=" ") if faces else []}
     else:
-        indices = {kind: np.array(pattern.findall(faces), dtype=np.int64)
-                   for kind, pattern in _FACE_INDICES.items()}
+        indices = {
+            kind: np.array(pattern.findall(faces), dtype=np.int64)
+            for kind, pattern in _FACE_INDICES.items()
+        }
     for kind, found in indices.items():
         if len(found) and int(np.max(found)) > counts[kind]:
             return None
@@ -406,7 +414,7 @@ def _obj_statements(lines: list[str], invalid) -> str:
         elif keyword == "mtllib":
             libraries.append(line)
         else:  # names (usemtl, o, g) may hold a "#": the line is kept as it is
-            statements.append(keyword + " " + line[len(keyword):].strip())
+            statements.append(keyword + " " + line[len(keyword) :].strip())
     for kind, (index, line_number) in highest.items():
         if index > counts[kind]:
             raise invalid(

@@ -8,9 +8,6 @@ from typing import NamedTuple
 import numpy as np
 
 from .camera import Camera
-from .image import RenderResult
-from .parallel import run_in_parallel, thread_count
-from .raster import clip_and_set_up, rasterize, vertex_stage
 from .frame import (  # noqa: F401 - part of the renderer's interface
     DEFAULT_SIZE,
     MAX_IMAGE_SIDE,
@@ -22,6 +19,9 @@ from .frame import (  # noqa: F401 - part of the renderer's interface
     scene_geometry,
     validate_size,
 )
+from .image import RenderResult
+from .parallel import run_in_parallel, thread_count
+from .raster import clip_and_set_up, rasterize, vertex_stage
 from .shading import (
     LIGHT_DIRECTIONAL,
     LIGHT_POINT,
@@ -129,8 +129,17 @@ def render(
         from ..gl import render as render_with_gl
 
         return render_with_gl(
-            scene, method, n, size, shading, cosine, normalize=normalize,
-            cull_back_faces=cull_back_faces, camera=camera, lights=lights, **options,
+            scene,
+            method,
+            n,
+            size,
+            shading,
+            cosine,
+            normalize=normalize,
+            cull_back_faces=cull_back_faces,
+            camera=camera,
+            lights=lights,
+            **options,
         )
     started = time.perf_counter()
     frame = resolve_frame(scene, size, shading, cosine, camera, lights)
@@ -141,13 +150,19 @@ def render(
     set_up_at = time.perf_counter()
     triangle_id = rasterize_frame(frame, screen)
     rasterized_at = time.perf_counter()
-    raster = RasterOutputs(triangle_id, screen.x, screen.y, screen.inverse_w,
-                           screen.corner_weights, screen.source_face, screen.state,
-                           geometry.triangles)
+    raster = RasterOutputs(
+        triangle_id,
+        screen.x,
+        screen.y,
+        screen.inverse_w,
+        screen.corner_weights,
+        screen.source_face,
+        screen.state,
+        geometry.triangles,
+    )
     linear = shade(frame, geometry, lobe_set_up, raster)
     times = (started, prepared_at, set_up_at, rasterized_at, time.perf_counter())
-    info = frame_info(frame, geometry, lobe_set_up, screen, triangle_id, times, options,
-                      normalize)
+    info = frame_info(frame, geometry, lobe_set_up, screen, triangle_id, times, options, normalize)
     return RenderResult(linear, frame.camera, frame.scene.labels, info)
 
 
@@ -207,8 +222,9 @@ def set_up_lobe(frame, geometry, method, n, normalize, options) -> LobeSetUp:
     model = ShadingModel(
         diffuse=np.array([m.diffuse for m in materials], dtype=np.float64),
         specular=np.array([np.multiply(m.specular, m.k_s) for m in materials], dtype=np.float64),
-        normalization=np.array([energy_normalization(e, frame.cosine) for e in exponents],
-                               dtype=np.float64),
+        normalization=np.array(
+            [energy_normalization(e, frame.cosine) for e in exponents], dtype=np.float64
+        ),
         ambient=np.asarray(frame.scene.ambient, dtype=np.float64),
         light_kind=light_kind,
         light_vector=light_vector,
@@ -224,19 +240,27 @@ def set_up_triangles(frame, geometry, cull_back_faces: bool):
     camera = frame.camera
     s_x, s_y = camera.focal_lengths(frame.width / frame.height)
     clip = vertex_stage(geometry.positions, camera.view_matrix(), (s_x, s_y))
-    return clip_and_set_up(clip, geometry.triangles, frame.width, frame.height,
-                           camera.near_distance, bool(cull_back_faces))
+    return clip_and_set_up(
+        clip,
+        geometry.triangles,
+        frame.width,
+        frame.height,
+        camera.near_distance,
+        bool(cull_back_faces),
+    )
 
 
 def rasterize_frame(frame, screen) -> np.ndarray:
     """The triangle that covers each pixel, nearest first (-1 for none)."""
-    _, triangle_id, _ = rasterize(screen, frame.width, frame.height,
-                                  band_height(frame.height, thread_count()))
+    _, triangle_id, _ = rasterize(
+        screen, frame.width, frame.height, band_height(frame.height, thread_count())
+    )
     return triangle_id
 
 
-def frame_info(frame, geometry, lobe: LobeSetUp, screen, triangle_id, times, options,
-               normalize) -> dict:
+def frame_info(
+    frame, geometry, lobe: LobeSetUp, screen, triangle_id, times, options, normalize
+) -> dict:
     """What :func:`render` reports in ``RenderResult.info``; ``times`` are the clock at the
     start and after each stage."""
     started, prepared_at, set_up_at, rasterized_at, finished = times
@@ -269,9 +293,19 @@ def shade(frame, geometry, lobe: LobeSetUp, raster: RasterOutputs) -> np.ndarray
     background = np.asarray(frame.scene.background, dtype=np.float64)
     if frame.shading == "phong":  # the model at every pixel, with interpolated normals
         run_in_parallel(
-            lobe.shade_pixels, frame.height, *raster, geometry.positions, geometry.normals,
-            geometry.plane_normals, geometry.material_of_face, eye, background, *lobe.model,
-            linear, *lobe.constants, interleave=True,
+            lobe.shade_pixels,
+            frame.height,
+            *raster,
+            geometry.positions,
+            geometry.normals,
+            geometry.plane_normals,
+            geometry.material_of_face,
+            eye,
+            background,
+            *lobe.model,
+            linear,
+            *lobe.constants,
+            interleave=True,
         )
         return linear
     # The model at the vertices (Gouraud) or the centroids (flat), once for each side.
@@ -287,12 +321,26 @@ def shade(frame, geometry, lobe: LobeSetUp, raster: RasterOutputs) -> np.ndarray
         materials = np.concatenate([geometry.material_of_face] * 2)
     colors = np.empty((len(points), 3), dtype=np.float64)
     run_in_parallel(
-        lobe.shade_points, len(points), np.ascontiguousarray(points),
-        np.ascontiguousarray(normals), materials, eye, *lobe.model, colors, *lobe.constants,
+        lobe.shade_points,
+        len(points),
+        np.ascontiguousarray(points),
+        np.ascontiguousarray(normals),
+        materials,
+        eye,
+        *lobe.model,
+        colors,
+        *lobe.constants,
     )
     unused = np.zeros((2, 3))
     run_in_parallel(
-        interpolate_colors, frame.height, *raster, colors if per_vertex else unused,
-        unused if per_vertex else colors, per_vertex, background, linear, interleave=True,
+        interpolate_colors,
+        frame.height,
+        *raster,
+        colors if per_vertex else unused,
+        unused if per_vertex else colors,
+        per_vertex,
+        background,
+        linear,
+        interleave=True,
     )
     return linear

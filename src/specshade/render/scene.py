@@ -92,12 +92,12 @@ class Light:
         object.__setattr__(self, "intensity", non_negative(self.intensity, "light intensity"))
 
     @classmethod
-    def directional(cls, direction, color=(1.0, 1.0, 1.0), intensity: float = 1.0) -> "Light":
+    def directional(cls, direction, color=(1.0, 1.0, 1.0), intensity: float = 1.0) -> Light:
         """Light from infinitely far away; ``direction`` points from the scene towards it."""
         return cls("directional", direction, color, intensity)
 
     @classmethod
-    def point(cls, position, color=(1.0, 1.0, 1.0), intensity: float = 1.0) -> "Light":
+    def point(cls, position, color=(1.0, 1.0, 1.0), intensity: float = 1.0) -> Light:
         """Light from ``position``, falling off as the inverse square of the distance."""
         return cls("point", position, color, intensity)
 
@@ -210,17 +210,17 @@ class Scene:
         """The scene's lights, or :func:`default_lights` around ``camera``."""
         return self.lights if self.lights else default_lights(self.bounds, camera)
 
-    def with_material(self, material: Material) -> "Scene":
+    def with_material(self, material: Material) -> Scene:
         """The same scene with ``material`` on every mesh."""
         return replace(self, meshes=tuple(mesh.with_material(material) for mesh in self.meshes))
 
-    def with_camera(self, camera: Camera | None) -> "Scene":
+    def with_camera(self, camera: Camera | None) -> Scene:
         return replace(self, camera=camera)
 
-    def with_lights(self, lights) -> "Scene":
+    def with_lights(self, lights) -> Scene:
         return replace(self, lights=tuple(lights))
 
-    def with_view(self, view_direction) -> "Scene":
+    def with_view(self, view_direction) -> Scene:
         """The same scene framed from ``view_direction`` (from its centre towards the eye)."""
         return replace(self, view_direction=tuple(unit(view_direction, "view direction")))
 

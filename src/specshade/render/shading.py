@@ -264,9 +264,7 @@ def kernels_for(lobe_function, arity: int, literals: tuple = ()):
         if kernels is None:
             fixed = dict(literals)
             names = ", ".join(f"a{i}" for i in range(arity))
-            indexed = ", ".join(
-                str(fixed[i]) if i in fixed else f"a{i}[m]" for i in range(arity)
-            )
+            indexed = ", ".join(str(fixed[i]) if i in fixed else f"a{i}[m]" for i in range(arity))
             namespace = {
                 "math": math,
                 "lobe": lobe_function,
@@ -278,7 +276,9 @@ def kernels_for(lobe_function, arity: int, literals: tuple = ()):
             exec(REFLECTION_SOURCE.format(names=names_argument, indexed=indexed), namespace)
             # The numpy error model drops the zero-division checks: every division here is
             # guarded, and the checks cost a third of the pixel loop's time.
-            namespace["reflect"] = numba.njit(nogil=True, error_model="numpy")(namespace["reflect"])
+            namespace["reflect"] = numba.njit(nogil=True, error_model="numpy")(
+                namespace["reflect"]
+            )
             exec(PIXELS_SOURCE.format(names=names_argument), namespace)
             kernels = (
                 numba.njit(nogil=True, error_model="numpy")(namespace["shade_pixels"]),
@@ -300,7 +300,9 @@ def stack_lobe_constants(prepared_per_material) -> tuple:
     first_function, first_args = compiled.scalar_lobe(prepared_per_material[0])
     per_material = [compiled.scalar_lobe(p)[1] for p in prepared_per_material]
     for prepared, args in zip(prepared_per_material, per_material, strict=True):
-        if prepared.formula is not prepared_per_material[0].formula or len(args) != len(first_args):
+        if prepared.formula is not prepared_per_material[0].formula or len(args) != len(
+            first_args
+        ):
             raise ValueError("every material must use the same lobe formula; got different ones")
     stacked, literals = [], []
     for index in range(len(first_args)):

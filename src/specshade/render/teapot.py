@@ -329,9 +329,7 @@ def teapot_mesh(subdivisions: int = DEFAULT_SUBDIVISIONS, material=None) -> Mesh
 
     steps = _check_subdivisions(subdivisions)
     positions, triangles, normals = _teapot_arrays(steps)
-    return make_mesh(
-        positions, triangles, normals, material=material or Material(), name="teapot"
-    )
+    return make_mesh(positions, triangles, normals, material=material or Material(), name="teapot")
 
 
 @lru_cache(maxsize=4)
@@ -362,8 +360,12 @@ def _teapot_arrays(steps: int):
     return positions, triangles[distinct], normals
 
 
-def weld_seams(points: np.ndarray, normals: np.ndarray, distance: float = WELD_DISTANCE,
-               seam_angle: float = SEAM_ANGLE):
+def weld_seams(
+    points: np.ndarray,
+    normals: np.ndarray,
+    distance: float = WELD_DISTANCE,
+    seam_angle: float = SEAM_ANGLE,
+):
     """One vertex per position and smooth surface: ``(positions, index_of_each, normals)``.
 
     Points within ``distance`` of each other are one position; at a position, points whose
