@@ -4,7 +4,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 REPORT_DIR ?= specshade-report
 
-.PHONY: report test tables bench clean node_modules
+.PHONY: report test lint tables bench clean node_modules
 
 $(BIN)/specshade: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -17,6 +17,12 @@ report: $(BIN)/specshade
 
 test: $(BIN)/specshade node_modules
 	$(BIN)/python -m pytest -n 2 -q
+
+# ruff (lint and format) and mypy, as configured in pyproject.toml.
+lint: $(BIN)/specshade
+	$(BIN)/ruff check src tests
+	$(BIN)/ruff format --check src tests
+	$(BIN)/mypy
 
 # three.js for the browser tests (package.json), into the ignored node_modules/.
 node_modules:
