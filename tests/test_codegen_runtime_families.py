@@ -24,8 +24,10 @@ from specshade.fitting.family_tables import (
 from specshade.lobes._families import column_notes
 
 # Every shipped column, as the method's options.
-COLUMNS = [(family, degrees, squarings, criterion)
-           for family, degrees, squarings, criterion in table_columns()]
+COLUMNS = [
+    (family, degrees, squarings, criterion)
+    for family, degrees, squarings, criterion in table_columns()
+]
 
 
 def _options(family, degrees, squarings, criterion) -> dict:
@@ -74,8 +76,11 @@ def test_runtime_lobe_at_integer_n_is_the_fixed_n_lobe(column):
 def test_runtime_lobe_keeps_its_stated_error_between_integers(column):
     family, _, _, criterion = column
     error = runtime_table_error(*column)
-    fitted = np.asarray(specshade.fitting.family_tables._shipped()["columns"][
-        specshade.fitting.family_tables.column_key(*column)]["error"])
+    fitted = np.asarray(
+        specshade.fitting.family_tables._shipped()["columns"][
+            specshade.fitting.family_tables.column_key(*column)
+        ]["error"]
+    )
     graph = trace_runtime(family, **_options(*column))
     # The comment says what was measured, as computed.
     notes = "\n".join(column_notes(*column))
@@ -88,8 +93,11 @@ def test_runtime_lobe_keeps_its_stated_error_between_integers(column):
         t = measurement_grid(n, criterion, 0.6, 8193).astype(np.float32)
         measured = _error(evaluate(graph, t, n=n), t, n, criterion)
         k = int(np.floor(n))
-        bound = (max(fitted[k - 1], fitted[k]) + error.far_excess if n >= RUNTIME_FAR_N
-                 else max(error.fractional_error, error.integer_error))
+        bound = (
+            max(fitted[k - 1], fitted[k]) + error.far_excess
+            if n >= RUNTIME_FAR_N
+            else max(error.fractional_error, error.integer_error)
+        )
         assert measured <= 1.02 * bound + 1e-7, (n, measured, bound)
 
 
@@ -113,8 +121,11 @@ def test_runtime_lobe_is_nearly_monotone_between_integers(column):
 
 
 def test_runtime_refusals_name_the_option_and_what_is_accepted():
-    with pytest.raises(ValueError, match=r"takes the tabulated columns: degree 3 with "
-                                         r"squarings 1 \(relative\)"):
+    with pytest.raises(
+        ValueError,
+        match=r"takes the tabulated columns: degree 3 with "
+        r"squarings 1 \(relative\)",
+    ):
         trace_runtime("pow2-poly", degree=2)
     with pytest.raises(ValueError, match="squarings = 3"):
         trace_runtime("pow2-poly", squarings=3)

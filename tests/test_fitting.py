@@ -15,12 +15,11 @@ import numpy as np
 import pytest
 from scipy import optimize
 
+from conftest import METHODS, epicenter_low, exponents_for
 from specshade import FitResult, fit, get_method, specular
 from specshade.fitting import error_extrema, is_monotonic
 from specshade.fitting.minimax import relative_error, solve_minimax, theta_of
 from specshade.lobes import Prepared, prepare
-
-from conftest import METHODS, epicenter_low, exponents_for
 
 # "Right to 4 significant digits."
 SIGNIFICANT = 5e-5
@@ -222,7 +221,7 @@ def test_result_record():
     assert isinstance(result, FitResult)
     assert result.method == "pow2-schlick" and result.n == 64.0 and result.epicenter == 0.6
     assert result.options == {"squarings": 3}
-    assert set(result.params) == {"k", "squarings", "a"}
+    assert set(result.params) == {"k", "squarings", "power"}
     record = result.to_dict()
     assert set(record) == {
         "method",

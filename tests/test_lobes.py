@@ -11,11 +11,10 @@ import numpy as np
 import pytest
 
 import specshade
-from specshade import LobeMethod, canonical_name, get_method, method_names, specular
-from specshade.lobes import METHODS, prepare
-
 from conftest import METHODS as ALL_METHODS
 from conftest import SPECIAL_VALUES, exponents_for, special_value_arrays
+from specshade import LobeMethod, canonical_name, get_method, method_names, specular
+from specshade.lobes import METHODS, prepare
 
 BACKENDS = ("numpy", "numba")
 # The peak of a method with explicit options: 1 up to the rounding of its constants.
@@ -147,14 +146,14 @@ class TestOptions:
             ("chebyshev", {"cutoff": 0.0}),
             ("chebyshev", {"cutoff": 0.6}),
             ("chebyshev", {"cutoff": np.nan}),
-            ("lyon", {"k": -1}),
-            ("lyon", {"k": 11}),
-            ("lyon", {"k": "2"}),
-            ("power-angle", {"k": 3}),
-            ("power-angle", {"k": 0}),
-            ("power-angle", {"k": 2048}),
-            ("power-angle", {"k": 2.0}),
-            ("power-angle", {"k": True}),
+            ("lyon", {"squarings": -1}),
+            ("lyon", {"squarings": 11}),
+            ("lyon", {"squarings": "2"}),
+            ("power-angle", {"squarings": 11}),
+            ("power-angle", {"squarings": -1}),
+            ("power-angle", {"k": 2}),
+            ("power-angle", {"squarings": 1.5}),
+            ("power-angle", {"squarings": True}),
             ("lut", {"samples": 1}),
             ("lut", {"samples": (1 << 20) + 1}),
             ("lut", {"interpolation": "cubic"}),
@@ -191,9 +190,9 @@ class TestOptions:
             ("taylor", {"terms": 2}),
             ("taylor", {"terms": 12.0}),
             ("chebyshev", {"degree": 1, "cutoff": 0.5}),
-            ("lyon", {"k": 0}),
-            ("power-angle", {"k": 1}),
-            ("power-angle", {"k": 1024}),
+            ("lyon", {"squarings": 0}),
+            ("power-angle", {"squarings": 0}),
+            ("power-angle", {"squarings": 10}),
             ("lut", {"samples": 2, "interpolation": "nearest"}),
             ("kuijk-blake", {"constants": "printed"}),
             ("scaled-schlick", {"a": 20.0}),
@@ -209,7 +208,7 @@ class TestOptions:
 
     def test_defaults_match_the_records(self):
         assert get_method("taylor").options == {"terms": 3}
-        assert get_method("lyon").options == {"k": 2}
+        assert get_method("lyon").options == {"squarings": 2}
         assert get_method("lut").options == {"samples": 1024, "interpolation": "linear"}
         assert get_method("pow2-schlick").options["max_squarings"] == 5
         assert get_method("pow2-schlick").options["target_error"] == pytest.approx(1 / 255)
@@ -285,7 +284,8 @@ class TestDtype:
             np.testing.assert_array_equal(y, [0.0, 1.0])
 
     @pytest.mark.parametrize(
-        "t, kind", [(0.5, np.float64), (np.float32(0.5), np.float32), (np.float64(0.5), np.float64)]
+        "t, kind",
+        [(0.5, np.float64), (np.float32(0.5), np.float32), (np.float64(0.5), np.float64)],
     )
     def test_scalars_come_back_as_numpy_scalars(self, t, kind):
         y = specular(t, 4, "exact")
@@ -407,9 +407,9 @@ class TestPrepare:
         assert prepare("pow2-schlick", 64) is prepare("Pow2_Schlick", 64.0)
 
     def test_params_are_public(self):
-        assert set(prepare("pow2-schlick", 64).params) == {"k", "squarings", "a"}
+        assert set(prepare("pow2-schlick", 64).params) == {"k", "squarings", "power"}
         params = prepare("pow2-schlick", 64, squarings=4).params
-        assert params["a"] == 16 and params["squarings"] == 4
+        assert params["power"] == 16 and params["squarings"] == 4
         assert prepare("lut", 8).params["memory_bytes"] == 256 * 1024 * 4
         assert prepare("scaled-schlick", 64, a=70.0).params == {"a": 70.0}
 
@@ -493,15 +493,21 @@ class TestNoCopyAndOut:
         specular(np.array([0, 1, 2]), 8, "exact", backend=backend, out=out)
         np.testing.assert_array_equal(out, [0.0, 1.0, 1.0])
 
-    @pytest.mark.parametrize("out, match", [
-        (np.empty(6, dtype=np.float32), r"out has shape \(6,\); t has shape \(5,\)"),
-        (np.empty((5, 1), dtype=np.float32), r"out has shape"),
-        (np.empty(5, dtype=np.float64), r"out has dtype float64; the lobe of this t is float32"),
-        (np.empty(5, dtype=">f4"), r"out has dtype >f4"),
-        (np.empty(10, dtype=np.float32)[::2], r"C-contiguous"),
-        ([0.0] * 5, r"out must be a numpy array, not list"),
-        (np.ma.masked_array(np.empty(5, dtype=np.float32)), r"not MaskedArray"),
-    ])
+    @pytest.mark.parametrize(
+        "out, match",
+        [
+            (np.empty(6, dtype=np.float32), r"out has shape \(6,\); t has shape \(5,\)"),
+            (np.empty((5, 1), dtype=np.float32), r"out has shape"),
+            (
+                np.empty(5, dtype=np.float64),
+                r"out has dtype float64; the lobe of this t is float32",
+            ),
+            (np.empty(5, dtype=">f4"), r"out has dtype >f4"),
+            (np.empty(10, dtype=np.float32)[::2], r"C-contiguous"),
+            ([0.0] * 5, r"out must be a numpy array, not list"),
+            (np.ma.masked_array(np.empty(5, dtype=np.float32)), r"not MaskedArray"),
+        ],
+    )
     @pytest.mark.parametrize("backend", ["numpy", "numba"])
     def test_unsuitable_out_is_refused(self, out, match, backend):
         t = np.linspace(0, 1, 5, dtype=np.float32)

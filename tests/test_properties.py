@@ -19,10 +19,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
+from conftest import METHODS, describe_failures, epicenter_low, exponent_upper_bound
 from specshade import fit, get_method, specular
 from specshade.lobes import prepare
-
-from conftest import METHODS, describe_failures, epicenter_low, exponent_upper_bound
 
 EPS = np.finfo(np.float64).eps
 # Slack on a relative error for the rounding of the measurement itself (f/t^n - 1 in float64).
@@ -35,7 +34,9 @@ SEEDS = st.integers(min_value=0, max_value=2**32 - 1)
 
 
 def exponents(method: str, low: float = 1.0, high: float | None = None):
-    high = exponent_upper_bound(method) if high is None else min(high, exponent_upper_bound(method))
+    high = (
+        exponent_upper_bound(method) if high is None else min(high, exponent_upper_bound(method))
+    )
     return st.floats(min_value=low, max_value=high, allow_nan=False, allow_infinity=False)
 
 
@@ -107,10 +108,10 @@ def test_monotone_where_promised(method, data, seed):
 @pytest.mark.parametrize(
     "method, options",
     [
-        ("lyon", {"k": 0}),
-        ("lyon", {"k": 5}),
-        ("power-angle", {"k": 1}),
-        ("power-angle", {"k": 64}),
+        ("lyon", {"squarings": 0}),
+        ("lyon", {"squarings": 5}),
+        ("power-angle", {"squarings": 0}),
+        ("power-angle", {"squarings": 6}),
         ("lut", {"interpolation": "nearest"}),
         ("lut", {"samples": 64}),
         ("kuijk-blake", {"constants": "printed"}),
@@ -139,10 +140,9 @@ def assert_within_fitted_bound(method: str, n: float, seed: int, **options):
     exact = t**n
     error = np.abs(fast / exact - 1)
     bad = error > result.max_relative_error + BOUND_SLACK
-    assert (
-        not bad.any()
-    ), f"{method} n = {n!r}: documented bound {result.max_relative_error!r}\n" + describe_failures(
-        t, fast, exact, bad
+    assert not bad.any(), (
+        f"{method} n = {n!r}: documented bound {result.max_relative_error!r}\n"
+        + describe_failures(t, fast, exact, bad)
     )
 
 
@@ -158,7 +158,7 @@ def test_fitted_error_bound_holds_on_the_epicenter(method, n, seed):
     [
         ("taylor", {"terms": 5}),
         ("chebyshev", {"degree": 3}),
-        ("lyon", {"k": 4}),
+        ("lyon", {"squarings": 4}),
         ("pow2-schlick", {"squarings": 5}),
         ("pow2-linear", {"squarings": 1}),
         ("scaled-schlick", {"a": 1.5}),
@@ -199,7 +199,7 @@ def test_lyon_side_of_the_exact_lobe(n, k, seed):
     # With r = n / 2^k: t^r >= 1 - r (1 - t) for r >= 1 and <= for r <= 1 (Bernoulli), so the
     # lobe is too narrow for 2^k < n and too wide for 2^k > n.
     t = lobe_cosines(seed, n)
-    fast, exact = specular(t, n, "lyon", k=k), t**n
+    fast, exact = specular(t, n, "lyon", squarings=k), t**n
     slack = 8 * (n + 1) * EPS  # 1 - s (1 - t) rounds by about 2 s ulps; ^2^k: about 2 n ulps
     bad = fast > exact + slack if 2**k <= n else fast < exact - slack
     assert not bad.any(), describe_failures(t, fast, exact, bad)

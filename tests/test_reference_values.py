@@ -13,11 +13,10 @@ import mpmath as mp
 import numpy as np
 import pytest
 
+from conftest import EXPONENTS, describe_failures, epicenter_low
 from specshade import get_method, specular
 from specshade.lobes import prepare
 from specshade.lobes.taylor import taylor_coefficients
-
-from conftest import EXPONENTS, describe_failures, epicenter_low
 
 # Ten significant digits. The absolute floor is the rounding of formulas that cancel near
 # their zero: $1 - s(1 - t)$ with a slope $s$ up to 1024 carries an absolute error of about
@@ -206,7 +205,7 @@ def test_lyon(n, k):
         return max(1 - n * (1 - x) / mp.mpf(2) ** k, mp.mpf(0)) ** (2**k)
 
     t = cosines(n)
-    actual = specular(t, n, "lyon", k=k) if k != 2 else specular(t, n, "lyon")
+    actual = specular(t, n, "lyon", squarings=k) if k != 2 else specular(t, n, "lyon")
     assert_matches(t, actual, reference(lobe, t))
 
 
@@ -214,7 +213,7 @@ def test_lyon_is_exact_when_two_to_the_k_is_n():
     t = np.linspace(0.0, 1.0, 101)
     for k in range(0, 6):
         n = 2.0**k
-        assert_matches(t, specular(t, n, "lyon", k=k), reference(lambda x: x**n, t))
+        assert_matches(t, specular(t, n, "lyon", squarings=k), reference(lambda x: x**n, t))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -247,7 +246,7 @@ def documented_k(n: float) -> int:
 )
 def test_power_angle_k_rule(n, k):
     assert documented_k(n) == k
-    assert prepare("power-angle", n).params["k"] == k
+    assert prepare("power-angle", n).params["power"] == k
 
 
 @pytest.mark.parametrize("n", EXPONENTS)
@@ -260,7 +259,7 @@ def test_power_angle(n, k):
         return max(mp.cos(angle), mp.mpf(0)) ** kk
 
     t = cosines(n)
-    options = {} if k is None else {"k": k}
+    options = {} if k is None else {"squarings": k.bit_length() - 1}
     assert_matches(t, specular(t, n, "power-angle", **options), reference(lobe, t))
 
 
@@ -452,7 +451,7 @@ def test_pow2_schlick(n, squarings):
     options = {} if squarings is None else {"squarings": squarings}
     params = prepare("pow2-schlick", n, **options).params
     k, j = params["k"], params["squarings"]
-    assert params["a"] == 2**j
+    assert params["power"] == 2**j
     t = cosines(n)
     expected = reference(lambda x: (x / (k - k * x + x)) ** (2**j), t)
     assert_matches(t, specular(t, n, "pow2-schlick", **options), expected)
@@ -507,16 +506,19 @@ def test_pow2_poly(n, degree):
         # The flush under float32's squaring floor is below 1e-38 once squared: nothing here.
         return clip_unit(max(base, 0) ** (2**j))
 
-    assert_matches(t, specular(t, n, "pow2-poly", degree=degree), reference(lobe, t),
-                   atol=1e-10)
+    assert_matches(t, specular(t, n, "pow2-poly", degree=degree), reference(lobe, t), atol=1e-10)
 
 
 @pytest.mark.parametrize("n", [1.0, 37.5, 256.0])
 def test_pow2_rational(n):
     t = cosines(n)
     params = prepare("pow2-rational", n).params
-    (p,), (q,), cut, j = (params["numerator"], params["denominator"], params["cut"],
-                          params["squarings"])
+    (p,), (q,), cut, j = (
+        params["numerator"],
+        params["denominator"],
+        params["cut"],
+        params["squarings"],
+    )
 
     def lobe(x):
         s = 1 - x
@@ -531,8 +533,11 @@ def test_pow2_rational(n):
 def test_spherical_gaussian(n):
     t = cosines(n)
     rate = prepare("spherical-gaussian", n).params["rate"]
-    assert_matches(t, specular(t, n, "spherical-gaussian"),
-                   reference(lambda x: mp.power(2, mp.mpf(rate) * (x - 1)), t))
+    assert_matches(
+        t,
+        specular(t, n, "spherical-gaussian"),
+        reference(lambda x: mp.power(2, mp.mpf(rate) * (x - 1)), t),
+    )
 
 
 def test_every_method_has_a_reference_here():

@@ -10,7 +10,7 @@ import html
 from pathlib import Path
 
 from ..lobes import method_names
-from .report import ReportContext, Section, SectionBuilder
+from .report_parts import ReportContext, Section, SectionBuilder
 
 # Built-in scenes only: the report needs no file from outside the package.
 COMPARISON_SCENES = ("teapot", "spheres")
@@ -139,14 +139,20 @@ def benchmark_section(quick: bool = True, kernel_size: int | None = None, frame_
         head = "".join(
             f"<th>{h}</th>"
             for h in (
-                "method", "n", "numpy (Mvalues/s)", "compiled (Mvalues/s)",
-                "compiled / numpy.power", "of the copy floor", "max rel. error",
+                "method",
+                "n",
+                "numpy (Mvalues/s)",
+                "compiled (Mvalues/s)",
+                "compiled / numpy.power",
+                "of the copy floor",
+                "max rel. error",
             )
         )
         parts = [
             f"<p>{label}</p>",
             f'<table class="numbers"><thead><tr>{head}</tr></thead><tbody>'
-            + "".join(rows) + "</tbody></table>",
+            + "".join(rows)
+            + "</tbody></table>",
         ]
         frames = result.get("frames")
         if frames:

@@ -53,7 +53,7 @@ RESTART_EVERY = 32
 
 def table_columns() -> list[tuple]:
     """``(family, degrees, squarings, criterion)`` of every shipped column."""
-    columns = [("pow2-poly", (d, ), 4 - d, "relative") for d in (3, 4)]
+    columns = [("pow2-poly", (d,), 4 - d, "relative") for d in (3, 4)]
     columns += [("pow2-poly", (d,), 5 - d, "absolute") for d in (3, 4)]
     columns += [("pow2-poly", (4,), 0, "absolute")]
     columns += [("spherical-gaussian", (), 0, criterion) for criterion in CRITERIA]
@@ -68,8 +68,7 @@ def column_key(family: str, degrees: tuple, squarings: int, criterion: str) -> s
     >>> column_key("pow2-poly", (3,), 1, "relative")
     'pow2-poly/3/1/relative'
     """
-    return "/".join([family, "+".join(str(d) for d in degrees) or "-", str(squarings),
-                     criterion])
+    return "/".join([family, "+".join(str(d) for d in degrees) or "-", str(squarings), criterion])
 
 
 def _rounded(value: float) -> float:
@@ -85,10 +84,15 @@ def fit_column(column: tuple, n_values=FAMILY_TABLE_N) -> dict:
     previous, previous_relative = None, None
     for index, n in enumerate(n_values):
         args = (family, float(n), degrees, squarings, criterion, SCALE_EPICENTER)
-        fit, chained, relative = fit_from_starts(*args, (previous, previous_relative),
-                                                 relative_start=index % RESTART_EVERY == 0)
-        if criterion == "absolute" and index % RESTART_EVERY and errors and (
-                fit.error > 1.02 * errors[-1]):
+        fit, chained, relative = fit_from_starts(
+            *args, (previous, previous_relative), relative_start=index % RESTART_EVERY == 0
+        )
+        if (
+            criterion == "absolute"
+            and index % RESTART_EVERY
+            and errors
+            and (fit.error > 1.02 * errors[-1])
+        ):
             # A jump: the chain may have slid into a worse local minimum; start afresh.
             fit, chained, relative = fit_from_starts(*args, (chained,))
         previous = chained
@@ -97,7 +101,10 @@ def fit_column(column: tuple, n_values=FAMILY_TABLE_N) -> dict:
         cut = cut_point(family, degrees, stored, 1.0)
         error = measure_lobe(
             lambda t: family_lobe(family, degrees, squarings, stored, cut, 1.0 - t),
-            float(n), criterion, SCALE_EPICENTER)
+            float(n),
+            criterion,
+            SCALE_EPICENTER,
+        )
         coefficients.append(list(stored))
         cuts.append(cut)
         errors.append(error)
@@ -112,7 +119,8 @@ def generate_family_tables(n_values=FAMILY_TABLE_N, n_jobs: int = -1, columns=No
 
     columns = table_columns() if columns is None else list(columns)
     results = Parallel(n_jobs=n_jobs)(
-        delayed(fit_column)(column, tuple(n_values)) for column in columns)
+        delayed(fit_column)(column, tuple(n_values)) for column in columns
+    )
     tables = {"epicenter": SCALE_EPICENTER, "n": [int(n) for n in n_values], "columns": {}}
     for column, result in zip(columns, results):
         tables["columns"][column_key(*column)] = result
@@ -158,12 +166,27 @@ def tabulated(family, n, degrees, squarings, criterion, epicenter=SCALE_EPICENTE
     if row is None or column is None:
         return None
     coefficients = tuple(column["coefficients"][row])
-    return FamilyFit(family, float(n), tuple(degrees), squarings, criterion,
-                     SCALE_EPICENTER, coefficients, column["cut"][row], column["error"][row])
+    return FamilyFit(
+        family,
+        float(n),
+        tuple(degrees),
+        squarings,
+        criterion,
+        SCALE_EPICENTER,
+        coefficients,
+        column["cut"][row],
+        column["error"][row],
+    )
 
 
-def fitted_family(family: str, n, degrees=(), squarings: int = 0, criterion: str = "relative",
-                  epicenter: float = SCALE_EPICENTER) -> FamilyFit:
+def fitted_family(
+    family: str,
+    n,
+    degrees=(),
+    squarings: int = 0,
+    criterion: str = "relative",
+    epicenter: float = SCALE_EPICENTER,
+) -> FamilyFit:
     """The shipped fit where the tables cover the case, else :func:`fit_family` (cached).
 
     Parameters
@@ -270,19 +293,22 @@ def _lobe_errors(formula, arguments, exponents, criterion: str):
     errors = np.empty(len(exponents))
     with np.errstate(all="ignore"):
         for index, n in enumerate(exponents):
-            t = measurement_grid(float(n), criterion, SCALE_EPICENTER,
-                                 RUNTIME_CHECK_POINTS).astype(np.float32)
+            t = measurement_grid(
+                float(n), criterion, SCALE_EPICENTER, RUNTIME_CHECK_POINTS
+            ).astype(np.float32)
             f = formula(clamp_cosine(t), *arguments(np.float32(n)))
             f = np.clip(np.broadcast_to(f, t.shape), 0.0, 1.0).astype(np.float64)
             y = t.astype(np.float64) ** float(n)
-            errors[index] = (np.abs(f / y - 1.0) if criterion == "relative"
-                             else np.abs(f - y)).max()
+            errors[index] = (
+                np.abs(f / y - 1.0) if criterion == "relative" else np.abs(f - y)
+            ).max()
     return errors
 
 
 @lru_cache(maxsize=16)
-def runtime_table_error(family: str, degrees: tuple, squarings: int,
-                        criterion: str) -> RuntimeTableError:
+def runtime_table_error(
+    family: str, degrees: tuple, squarings: int, criterion: str
+) -> RuntimeTableError:
     """Measure the run-time form that reads this shipped column
     (:func:`specshade.lobes._families.column_runtime`) over n = 1..1024 and n = k + f; see
     :class:`RuntimeTableError`. About a second."""
@@ -291,8 +317,9 @@ def runtime_table_error(family: str, degrees: tuple, squarings: int,
     from ..lobes._families import column_runtime
 
     formula, arguments = column_runtime(family, degrees, squarings, criterion)
-    fitted = np.asarray(_shipped()["columns"][column_key(family, degrees, squarings,
-                                                         criterion)]["error"])
+    fitted = np.asarray(
+        _shipped()["columns"][column_key(family, degrees, squarings, criterion)]["error"]
+    )
     whole = np.asarray(FAMILY_TABLE_N, dtype=np.float64)
     integer = _lobe_errors(formula, arguments, whole, criterion)
     k = whole[:-1]

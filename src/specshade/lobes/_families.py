@@ -94,9 +94,11 @@ def tabulated_runtime_columns(family: str) -> list[tuple]:
     the shipped columns."""
     from ..fitting.family_tables import is_tabulated, table_columns
 
-    return [(degrees, squarings, criterion)
-            for name, degrees, squarings, criterion in table_columns()
-            if name == family and is_tabulated(name, degrees, squarings, criterion)]
+    return [
+        (degrees, squarings, criterion)
+        for name, degrees, squarings, criterion in table_columns()
+        if name == family and is_tabulated(name, degrees, squarings, criterion)
+    ]
 
 
 def check_runtime_epicenter(family: str, criterion: str, epicenter) -> None:
@@ -107,7 +109,8 @@ def check_runtime_epicenter(family: str, criterion: str, epicenter) -> None:
     if criterion == "relative" and epicenter != SCALE_EPICENTER:
         raise ValueError(
             f"option epicenter = {epicenter:g}: with a run-time n, {family} takes the shipped "
-            f"fits, epicenter {SCALE_EPICENTER:g}")
+            f"fits, epicenter {SCALE_EPICENTER:g}"
+        )
 
 
 def _percent_or_steps(error: float, criterion: str) -> str:

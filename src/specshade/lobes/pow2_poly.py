@@ -19,8 +19,8 @@ Defaults: ``degree=3`` and ``squarings=None``, which means $j = 4 - d$ under the
 criterion and $j = 5 - d$ under the absolute one: four multiplications (relative) or five
 (absolute). For degrees 3 and 4 at these budgets (and the plain quartic) every integer
 $n \le 1024$ is read from ``data/families.json``; anything else is fitted on demand (a
-fraction of a second) and cached. At $n = 256$: 0.00031 % (relative, $d = 3$, $j = 1$) and 0.11/255 (absolute,
-$d = 3$, $j = 2$).
+fraction of a second) and cached. At $n = 256$: 0.00031 % (relative, $d = 3$, $j = 1$)
+and 0.11/255 (absolute, $d = 3$, $j = 2$).
 
 With a run-time $n$ (``uniform=True`` in the shader exports) the coefficients and the cut are
 the shipped fits, a float32 table of 1024 rows (one per integer $n$) read at $n$ with the
@@ -94,13 +94,20 @@ def _prepare(
 
         squarings = default_squarings(degree, check_criterion_option(criterion))
     criterion, epicenter, squarings = check_family_options(
-        criterion, epicenter, squarings, 0, MAX_SQUARINGS)
+        criterion, epicenter, squarings, 0, MAX_SQUARINGS
+    )
     fit = fitted_family("pow2-poly", n, (degree,), squarings, criterion, epicenter)
     return Prepared(
         pow2_poly_form,
         (high_first(fit.coefficients), fit.cut, squarings, squaring_floor(squarings)),
-        {"coefficients": list(fit.coefficients), "cut": fit.cut, "degree": degree,
-         "squarings": squarings, "criterion": criterion, "error": fit.error},
+        {
+            "coefficients": list(fit.coefficients),
+            "cut": fit.cut,
+            "degree": degree,
+            "squarings": squarings,
+            "criterion": criterion,
+            "error": fit.error,
+        },
     )
 
 
@@ -115,19 +122,19 @@ def _runtime(
         from ._families import check_criterion_option
 
         squarings = default_squarings(degree, check_criterion_option(criterion))
-    criterion, _, squarings = check_family_options(
-        criterion, 0.6, squarings, 0, MAX_SQUARINGS)
+    criterion, _, squarings = check_family_options(criterion, 0.6, squarings, 0, MAX_SQUARINGS)
     check_runtime_epicenter(METHOD.name, criterion, epicenter)
     columns = tabulated_runtime_columns(METHOD.name)
     if ((degree,), squarings, criterion) not in columns:
-        accepted = "; ".join(
-            f"degree {d} with squarings {j} ({c})" for (d,), j, c in columns)
+        accepted = "; ".join(f"degree {d} with squarings {j} ({c})" for (d,), j, c in columns)
         raise ValueError(
             f"options degree = {degree}, squarings = {squarings}, criterion = {criterion}: "
-            f"with a run-time n, {METHOD.name} takes the tabulated columns: {accepted}")
+            f"with a run-time n, {METHOD.name} takes the tabulated columns: {accepted}"
+        )
     formula, arguments = column_runtime(METHOD.name, (degree,), squarings, criterion)
     return RuntimeForm(
-        formula, arguments,
+        formula,
+        arguments,
         {"degree": degree, "squarings": squarings, "criterion": criterion},
         column_notes(METHOD.name, (degree,), squarings, criterion),
     )

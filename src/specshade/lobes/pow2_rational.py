@@ -61,16 +61,28 @@ def _prepare(
     if squarings is None:
         squarings = 6 - p - q
     criterion, epicenter, squarings = check_family_options(
-        criterion, epicenter, squarings, 0, MAX_SQUARINGS)
+        criterion, epicenter, squarings, 0, MAX_SQUARINGS
+    )
     fit = fitted_family("pow2-rational", n, (p, q), squarings, criterion, epicenter)
     numerator, denominator = fit.coefficients[:p], fit.coefficients[p:]
     return Prepared(
         pow2_rational_form,
-        (high_first(numerator), high_first(denominator), fit.cut, squarings,
-         squaring_floor(squarings)),
-        {"numerator": list(numerator), "denominator": list(denominator), "cut": fit.cut,
-         "degrees": [p, q], "squarings": squarings, "criterion": criterion,
-         "error": fit.error},
+        (
+            high_first(numerator),
+            high_first(denominator),
+            fit.cut,
+            squarings,
+            squaring_floor(squarings),
+        ),
+        {
+            "numerator": list(numerator),
+            "denominator": list(denominator),
+            "cut": fit.cut,
+            "degrees": [p, q],
+            "squarings": squarings,
+            "criterion": criterion,
+            "error": fit.error,
+        },
     )
 
 
@@ -80,8 +92,13 @@ METHOD = LobeMethod(
     reference="specshade: Schlick's (1994) quotient generalized, minimax-fitted, raised by "
     "squarings",
     monotonic=True,
-    options={"numerator_degree": 1, "denominator_degree": 1, "squarings": None,
-             "criterion": "relative", "epicenter": 0.6},
+    options={
+        "numerator_degree": 1,
+        "denominator_degree": 1,
+        "squarings": None,
+        "criterion": "relative",
+        "epicenter": 0.6,
+    },
     prepare=_prepare,
     description="(p(1-t)/q(1-t))^(2^j), p/q a fitted rational of degrees (1,1), (2,1), (1,2)",
     free_parameter="coefficients",

@@ -68,17 +68,20 @@ def _prepare(
     return Prepared(spherical_gaussian_form, (rate,), params)
 
 
-def _runtime(rate: float | None = None, criterion: str = "relative",
-             epicenter: float = 0.6) -> RuntimeForm:
+def _runtime(
+    rate: float | None = None, criterion: str = "relative", epicenter: float = 0.6
+) -> RuntimeForm:
     criterion, _, _ = check_family_options(criterion, 0.6, 0, 0, 0)
     if rate is not None:
         raise ValueError(
             "option rate is one lambda for one n: with a run-time n, spherical-gaussian takes "
-            "lambda(n) from the shipped fits (leave rate unset)")
+            "lambda(n) from the shipped fits (leave rate unset)"
+        )
     check_runtime_epicenter(METHOD.name, criterion, epicenter)
     formula, arguments = column_runtime(METHOD.name, (), 0, criterion)
-    return RuntimeForm(formula, arguments, {"criterion": criterion},
-                       column_notes(METHOD.name, (), 0, criterion))
+    return RuntimeForm(
+        formula, arguments, {"criterion": criterion}, column_notes(METHOD.name, (), 0, criterion)
+    )
 
 
 METHOD = LobeMethod(

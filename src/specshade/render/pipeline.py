@@ -8,9 +8,6 @@ from typing import NamedTuple
 import numpy as np
 
 from .camera import Camera
-from .image import RenderResult
-from .parallel import run_in_parallel, thread_count
-from .raster import clip_and_set_up, rasterize, vertex_stage
 from .frame import (  # noqa: F401 - part of the renderer's interface
     DEFAULT_SIZE,
     MAX_IMAGE_SIDE,
@@ -22,6 +19,9 @@ from .frame import (  # noqa: F401 - part of the renderer's interface
     scene_geometry,
     validate_size,
 )
+from .image import RenderResult
+from .parallel import run_in_parallel, thread_count
+from .raster import clip_and_set_up, rasterize, vertex_stage
 from .shading import (
     LIGHT_DIRECTIONAL,
     LIGHT_POINT,
@@ -60,7 +60,7 @@ def render(
     n: float | None = 64.0,
     size=DEFAULT_SIZE,
     shading: str = "phong",
-    lobe: str = "blinn",
+    cosine: str = "half-vector",
     *,
     normalize: bool = False,
     cull_back_faces: bool = False,
@@ -85,8 +85,9 @@ def render(
         ``(width, height)`` in pixels, each in [1, 8192].
     shading
         ``"phong"`` (per-pixel normals, the default), ``"gouraud"`` or ``"flat"``.
-    lobe
-        ``"blinn"`` ($t = N\cdot H$) or ``"phong"`` ($t = R\cdot V$).
+    cosine
+        The cosine the lobe takes: ``"half-vector"`` ($t = N\cdot H$, Blinn's) or
+        ``"reflected"`` ($t = R\cdot V$, Phong's).
     normalize
         Energy normalization of the highlight: $(n+8)/(8\pi)$ for Blinn, $(n+2)/(2\pi)$ for
         Phong (see :mod:`specshade.render.shading`).
@@ -111,7 +112,7 @@ def render(
     Raises
     ------
     ValueError
-        For an unknown method, option, shading or lobe; an exponent outside the method's
+        For an unknown method, option, shading or cosine; an exponent outside the method's
         range; a bad size; and every bad-scene case of :func:`load_scene`.
 
     Notes
@@ -128,11 +129,20 @@ def render(
         from ..gl import render as render_with_gl
 
         return render_with_gl(
-            scene, method, n, size, shading, lobe, normalize=normalize,
-            cull_back_faces=cull_back_faces, camera=camera, lights=lights, **options,
+            scene,
+            method,
+            n,
+            size,
+            shading,
+            cosine,
+            normalize=normalize,
+            cull_back_faces=cull_back_faces,
+            camera=camera,
+            lights=lights,
+            **options,
         )
     started = time.perf_counter()
-    frame = resolve_frame(scene, size, shading, lobe, camera, lights)
+    frame = resolve_frame(scene, size, shading, cosine, camera, lights)
     geometry = scene_geometry(frame.scene)
     lobe_set_up = set_up_lobe(frame, geometry, method, n, normalize, options)
     prepared_at = time.perf_counter()
@@ -140,13 +150,19 @@ def render(
     set_up_at = time.perf_counter()
     triangle_id = rasterize_frame(frame, screen)
     rasterized_at = time.perf_counter()
-    raster = RasterOutputs(triangle_id, screen.x, screen.y, screen.inverse_w,
-                           screen.corner_weights, screen.source_face, screen.state,
-                           geometry.triangles)
+    raster = RasterOutputs(
+        triangle_id,
+        screen.x,
+        screen.y,
+        screen.inverse_w,
+        screen.corner_weights,
+        screen.source_face,
+        screen.state,
+        geometry.triangles,
+    )
     linear = shade(frame, geometry, lobe_set_up, raster)
     times = (started, prepared_at, set_up_at, rasterized_at, time.perf_counter())
-    info = frame_info(frame, geometry, lobe_set_up, screen, triangle_id, times, options,
-                      normalize)
+    info = frame_info(frame, geometry, lobe_set_up, screen, triangle_id, times, options, normalize)
     return RenderResult(linear, frame.camera, frame.scene.labels, info)
 
 
@@ -164,7 +180,7 @@ class ShadingModel(NamedTuple):
     light_kind: np.ndarray  # (lights,), LIGHT_DIRECTIONAL or LIGHT_POINT
     light_vector: np.ndarray  # (lights, 3), world coordinates
     light_strength: np.ndarray  # (lights, 3), colour times intensity
-    phong_lobe: bool  # t = R.V rather than N.H
+    reflected_cosine: bool  # t = R.V rather than N.H
     normalize: bool
 
 
@@ -206,13 +222,14 @@ def set_up_lobe(frame, geometry, method, n, normalize, options) -> LobeSetUp:
     model = ShadingModel(
         diffuse=np.array([m.diffuse for m in materials], dtype=np.float64),
         specular=np.array([np.multiply(m.specular, m.k_s) for m in materials], dtype=np.float64),
-        normalization=np.array([energy_normalization(e, frame.lobe) for e in exponents],
-                               dtype=np.float64),
+        normalization=np.array(
+            [energy_normalization(e, frame.cosine) for e in exponents], dtype=np.float64
+        ),
         ambient=np.asarray(frame.scene.ambient, dtype=np.float64),
         light_kind=light_kind,
         light_vector=light_vector,
         light_strength=light_strength,
-        phong_lobe=frame.lobe == "phong",
+        reflected_cosine=frame.cosine == "reflected",
         normalize=bool(normalize),
     )
     return LobeSetUp(method, exponents, shade_pixels, shade_points, constants, model)
@@ -223,19 +240,27 @@ def set_up_triangles(frame, geometry, cull_back_faces: bool):
     camera = frame.camera
     s_x, s_y = camera.focal_lengths(frame.width / frame.height)
     clip = vertex_stage(geometry.positions, camera.view_matrix(), (s_x, s_y))
-    return clip_and_set_up(clip, geometry.triangles, frame.width, frame.height,
-                           camera.near_distance, bool(cull_back_faces))
+    return clip_and_set_up(
+        clip,
+        geometry.triangles,
+        frame.width,
+        frame.height,
+        camera.near_distance,
+        bool(cull_back_faces),
+    )
 
 
 def rasterize_frame(frame, screen) -> np.ndarray:
     """The triangle that covers each pixel, nearest first (-1 for none)."""
-    _, triangle_id, _ = rasterize(screen, frame.width, frame.height,
-                                  band_height(frame.height, thread_count()))
+    _, triangle_id, _ = rasterize(
+        screen, frame.width, frame.height, band_height(frame.height, thread_count())
+    )
     return triangle_id
 
 
-def frame_info(frame, geometry, lobe: LobeSetUp, screen, triangle_id, times, options,
-               normalize) -> dict:
+def frame_info(
+    frame, geometry, lobe: LobeSetUp, screen, triangle_id, times, options, normalize
+) -> dict:
     """What :func:`render` reports in ``RenderResult.info``; ``times`` are the clock at the
     start and after each stage."""
     started, prepared_at, set_up_at, rasterized_at, finished = times
@@ -245,7 +270,7 @@ def frame_info(frame, geometry, lobe: LobeSetUp, screen, triangle_id, times, opt
         "options": dict(options),
         "exponents": lobe.exponents,
         "shading": frame.shading,
-        "lobe": frame.lobe,
+        "cosine": frame.cosine,
         "normalize": bool(normalize),
         "size": (frame.width, frame.height),
         "triangles": int(len(geometry.triangles)),
@@ -268,9 +293,19 @@ def shade(frame, geometry, lobe: LobeSetUp, raster: RasterOutputs) -> np.ndarray
     background = np.asarray(frame.scene.background, dtype=np.float64)
     if frame.shading == "phong":  # the model at every pixel, with interpolated normals
         run_in_parallel(
-            lobe.shade_pixels, frame.height, *raster, geometry.positions, geometry.normals,
-            geometry.plane_normals, geometry.material_of_face, eye, background, *lobe.model,
-            linear, *lobe.constants, interleave=True,
+            lobe.shade_pixels,
+            frame.height,
+            *raster,
+            geometry.positions,
+            geometry.normals,
+            geometry.plane_normals,
+            geometry.material_of_face,
+            eye,
+            background,
+            *lobe.model,
+            linear,
+            *lobe.constants,
+            interleave=True,
         )
         return linear
     # The model at the vertices (Gouraud) or the centroids (flat), once for each side.
@@ -286,12 +321,26 @@ def shade(frame, geometry, lobe: LobeSetUp, raster: RasterOutputs) -> np.ndarray
         materials = np.concatenate([geometry.material_of_face] * 2)
     colors = np.empty((len(points), 3), dtype=np.float64)
     run_in_parallel(
-        lobe.shade_points, len(points), np.ascontiguousarray(points),
-        np.ascontiguousarray(normals), materials, eye, *lobe.model, colors, *lobe.constants,
+        lobe.shade_points,
+        len(points),
+        np.ascontiguousarray(points),
+        np.ascontiguousarray(normals),
+        materials,
+        eye,
+        *lobe.model,
+        colors,
+        *lobe.constants,
     )
     unused = np.zeros((2, 3))
     run_in_parallel(
-        interpolate_colors, frame.height, *raster, colors if per_vertex else unused,
-        unused if per_vertex else colors, per_vertex, background, linear, interleave=True,
+        interpolate_colors,
+        frame.height,
+        *raster,
+        colors if per_vertex else unused,
+        unused if per_vertex else colors,
+        per_vertex,
+        background,
+        linear,
+        interleave=True,
     )
     return linear

@@ -13,7 +13,8 @@ Two things share the name Phong and are kept apart here:
 
   with $a$ the ambient light, $k_d$ the diffuse colour, $k_s\,s$ the specular weight times
   the specular colour, $D \approx t^n$ the lobe of any registry method, $t = N\cdot H$
-  (``lobe="blinn"``, $H = (L + V)/\lVert L + V\rVert$) or $t = R\cdot V$ (``lobe="phong"``,
+  (``cosine="half-vector"``, $H = (L + V)/\lVert L + V\rVert$: Blinn) or $t = R\cdot V$
+  (``cosine="reflected"``: Phong,
   $R = 2(N\cdot L)N - L$), treated as :func:`specshade.specular` treats it (no highlight
   for a negative $t$, $t$ above 1 taken as 1, the lobe clamped to [0, 1]). Without energy
   normalization $g_i = 1$ (the classic model: no cosine on the highlight). With it,
@@ -53,20 +54,22 @@ from numba import njit
 from .raster import HALF_PIXEL, STATE_BACK, SUBPIXEL, original_weights
 
 SHADINGS = ("flat", "gouraud", "phong")
-LOBES = ("blinn", "phong")
+# Which cosine the lobe takes: N.H with the half vector (Blinn), or R.V with the reflected
+# light direction (Phong). Not the shading: "phong" shading interpolates normals.
+COSINES = ("half-vector", "reflected")
 LIGHT_DIRECTIONAL = 0
 LIGHT_POINT = 1
 
 
-def energy_normalization(n: float, lobe: str) -> float:
+def energy_normalization(n: float, cosine: str) -> float:
     r"""$\nu(n)$: $(n+8)/8$ for Blinn, $(n+2)/2$ for Phong ($\pi$ times the BRDF factor).
 
     Examples
     --------
-    >>> energy_normalization(8.0, "blinn"), energy_normalization(2.0, "phong")
+    >>> energy_normalization(8.0, "half-vector"), energy_normalization(2.0, "reflected")
     (2.0, 2.0)
     """
-    return (n + 8.0) / 8.0 if lobe == "blinn" else (n + 2.0) / 2.0
+    return (n + 8.0) / 8.0 if cosine == "half-vector" else (n + 2.0) / 2.0
 
 
 REFLECTION_SOURCE = '''
@@ -261,9 +264,7 @@ def kernels_for(lobe_function, arity: int, literals: tuple = ()):
         if kernels is None:
             fixed = dict(literals)
             names = ", ".join(f"a{i}" for i in range(arity))
-            indexed = ", ".join(
-                str(fixed[i]) if i in fixed else f"a{i}[m]" for i in range(arity)
-            )
+            indexed = ", ".join(str(fixed[i]) if i in fixed else f"a{i}[m]" for i in range(arity))
             namespace = {
                 "math": math,
                 "lobe": lobe_function,
@@ -275,7 +276,9 @@ def kernels_for(lobe_function, arity: int, literals: tuple = ()):
             exec(REFLECTION_SOURCE.format(names=names_argument, indexed=indexed), namespace)
             # The numpy error model drops the zero-division checks: every division here is
             # guarded, and the checks cost a third of the pixel loop's time.
-            namespace["reflect"] = numba.njit(nogil=True, error_model="numpy")(namespace["reflect"])
+            namespace["reflect"] = numba.njit(nogil=True, error_model="numpy")(
+                namespace["reflect"]
+            )
             exec(PIXELS_SOURCE.format(names=names_argument), namespace)
             kernels = (
                 numba.njit(nogil=True, error_model="numpy")(namespace["shade_pixels"]),
@@ -297,7 +300,9 @@ def stack_lobe_constants(prepared_per_material) -> tuple:
     first_function, first_args = compiled.scalar_lobe(prepared_per_material[0])
     per_material = [compiled.scalar_lobe(p)[1] for p in prepared_per_material]
     for prepared, args in zip(prepared_per_material, per_material, strict=True):
-        if prepared.formula is not prepared_per_material[0].formula or len(args) != len(first_args):
+        if prepared.formula is not prepared_per_material[0].formula or len(args) != len(
+            first_args
+        ):
             raise ValueError("every material must use the same lobe formula; got different ones")
     stacked, literals = [], []
     for index in range(len(first_args)):
