@@ -100,11 +100,12 @@ def _default_variant(method: str) -> int | None:
     if method not in VARIANT_OPTIONS:
         return None
     option, _ = VARIANT_OPTIONS[method]
-    if option == "squarings":
+    default = get_method(method).options[option]
+    if default is None:  # the pow2 methods pick j per n: a run-time n takes the fixed one
         from ..glsl.export import UNIFORM_SQUARINGS
 
         return UNIFORM_SQUARINGS
-    return int(get_method(method).options[option])
+    return int(default)
 
 
 def _records(method: str, options: dict) -> list[dict]:

@@ -128,19 +128,9 @@ def render(
     if backend == "gl":
         from ..gl import render as render_with_gl
 
-        return render_with_gl(
-            scene,
-            method,
-            n,
-            size,
-            shading,
-            cosine,
-            normalize=normalize,
-            cull_back_faces=cull_back_faces,
-            camera=camera,
-            lights=lights,
-            **options,
-        )
+        views = {"camera": camera, "lights": lights, "cull_back_faces": cull_back_faces}
+        return render_with_gl(scene, method, n, size, shading, cosine, normalize=normalize,
+                              **views, **options)  # fmt: skip
     started = time.perf_counter()
     frame = resolve_frame(scene, size, shading, cosine, camera, lights)
     geometry = scene_geometry(frame.scene)
@@ -150,16 +140,7 @@ def render(
     set_up_at = time.perf_counter()
     triangle_id = rasterize_frame(frame, screen)
     rasterized_at = time.perf_counter()
-    raster = RasterOutputs(
-        triangle_id,
-        screen.x,
-        screen.y,
-        screen.inverse_w,
-        screen.corner_weights,
-        screen.source_face,
-        screen.state,
-        geometry.triangles,
-    )
+    raster = RasterOutputs.of(screen, triangle_id, geometry.triangles)
     linear = shade(frame, geometry, lobe_set_up, raster)
     times = (started, prepared_at, set_up_at, rasterized_at, time.perf_counter())
     info = frame_info(frame, geometry, lobe_set_up, screen, triangle_id, times, options, normalize)
@@ -206,6 +187,12 @@ class RasterOutputs(NamedTuple):
     source_face: np.ndarray  # the scene triangle each set-up triangle comes from
     state: np.ndarray
     triangles: np.ndarray  # the scene's triangles (vertex indices)
+
+    @classmethod
+    def of(cls, screen, triangle_id: np.ndarray, triangles: np.ndarray) -> RasterOutputs:
+        """The outputs of a raster of the set-up triangles ``screen``."""
+        return cls(triangle_id, screen.x, screen.y, screen.inverse_w, screen.corner_weights,
+                   screen.source_face, screen.state, triangles)  # fmt: skip
 
 
 def set_up_lobe(frame, geometry, method, n, normalize, options) -> LobeSetUp:
