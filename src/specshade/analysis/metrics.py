@@ -24,7 +24,32 @@ def _lobe(prepared, t):
 
 
 def max_absolute_error(method: str, n, **options) -> float:
-    """$\\max_{t \\in [0,1]} |f(t) - t^n|$ on a dense grid (float64)."""
+    """$\\max_{t \\in [0,1]} |f(t) - t^n|$ on a dense grid (float64).
+
+    Parameters
+    ----------
+    method : str
+        A method name, in any spelling that :func:`specshade.canonical_name` accepts.
+    n : float
+        Specular exponent, within the method's range.
+    **options
+        The method's own options.
+
+    Returns
+    -------
+    float
+        The largest absolute error, in [0, 1] for a lobe in [0, 1].
+
+    Raises
+    ------
+    ValueError
+        For an unknown method or option, an invalid option value or an ``n`` out of range.
+
+    Examples
+    --------
+    >>> max_absolute_error("exact", 8)
+    0.0
+    """
     n = validate_exponent(n)
     prepared = prepare(method, n, **options)
     t = monotonicity_grid(n)
@@ -34,8 +59,34 @@ def max_absolute_error(method: str, n, **options) -> float:
 def periphery(method: str, n, epicenter: float = 0.6, **options) -> dict:
     """Behaviour past the epicenter, where $t^n < y_e$.
 
-    Returns ``max_abs_error`` there, ``rises`` (whether the lobe ever increases as ``t``
-    falls there), and ``zero_at_t`` (the largest ``t`` where the lobe is 0, or ``None``).
+    Parameters
+    ----------
+    method : str
+        A method name, in any spelling that :func:`specshade.canonical_name` accepts.
+    n : float
+        Specular exponent, within the method's range.
+    epicenter : float, default 0.6
+        The epicenter's lower bound $y_e$, in [1e-10, 1); the periphery is $t^n < y_e$.
+        Methods that take an ``epicenter`` option are prepared with it.
+    **options
+        The method's own options.
+
+    Returns
+    -------
+    dict
+        ``max_abs_error`` there, ``rises`` (whether the lobe ever increases as ``t`` falls
+        there), and ``zero_at_t`` (the largest ``t`` where the lobe is 0, or ``None``).
+
+    Raises
+    ------
+    ValueError
+        For an unknown method or option, an invalid option value, or an ``n`` or
+        ``epicenter`` out of range.
+
+    Examples
+    --------
+    >>> periphery("exact", 8)
+    {'max_abs_error': 0.0, 'rises': False, 'zero_at_t': None}
     """
     n = validate_exponent(n)
     epicenter = validate_epicenter(epicenter)
@@ -62,6 +113,29 @@ def measure(method: str, n, epicenter: float = 0.6, **options) -> dict:
     ``promised_monotonic``, the operation counts (``multiplications``, ``divisions``,
     ``additions``, ``transcendentals``, ``comparisons``, ``conversions``, ``lookups``), and
     ``periphery`` (see :func:`periphery`).
+
+    Parameters
+    ----------
+    method : str
+        A method name, in any spelling that :func:`specshade.canonical_name` accepts.
+    n : float
+        Specular exponent, within the method's range.
+    epicenter : float, default 0.6
+        The epicenter's lower bound $y_e$, in [1e-10, 1), on which ``max_rel_error`` is
+        measured; methods that take an ``epicenter`` option are prepared with it.
+    **options
+        The method's own options.
+
+    Returns
+    -------
+    dict
+        The record, with the keys above.
+
+    Raises
+    ------
+    ValueError
+        For an unknown method or option, an invalid option value, or an ``n`` or
+        ``epicenter`` out of range.
 
     Examples
     --------

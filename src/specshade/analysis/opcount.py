@@ -21,11 +21,30 @@ REQUIRED_KEYS = ("multiplications", "divisions", "additions", "transcendentals")
 def operation_counts(method: str, n, t: float = 0.9, **options) -> dict[str, int]:
     """Per-pixel operations of ``method`` for exponent ``n``.
 
-    Returns a dict with ``multiplications``, ``divisions``, ``additions`` (subtractions and
-    negations included), ``transcendentals`` (``arccos``, ``cos``, ``pow``, ``exp``,
-    ``sqrt``, ...), and also ``comparisons`` (clamps and selects), ``conversions`` (floor)
-    and ``lookups`` (table reads). ``t`` is the cosine the formula is traced at; the counts
-    of every method in specshade do not depend on it.
+    Parameters
+    ----------
+    method : str
+        A method name, in any spelling that :func:`specshade.canonical_name` accepts.
+    n : float
+        Specular exponent, within the method's range.
+    t : float, default 0.9
+        The cosine the formula is traced at, clamped to [0, 1]; the counts of every method
+        in specshade do not depend on it.
+    **options
+        The method's own options.
+
+    Returns
+    -------
+    dict of str to int
+        ``multiplications``, ``divisions``, ``additions`` (subtractions and negations
+        included), ``transcendentals`` (``arccos``, ``cos``, ``pow``, ``exp``, ``sqrt``, ...),
+        and also ``comparisons`` (clamps and selects), ``conversions`` (floor) and
+        ``lookups`` (table reads).
+
+    Raises
+    ------
+    ValueError
+        For an unknown method or option, an invalid option value or an ``n`` out of range.
 
     Examples
     --------

@@ -26,10 +26,35 @@ __all__ = [
 
 @dataclass(frozen=True)
 class FitResult:
-    """What :func:`fit` found for one method and exponent.
+    r"""What :func:`fit` found for one method and exponent.
 
     ``params`` and ``options`` are this result's own dictionaries: changing them changes
     nothing that :func:`fit`, :func:`specshade.specular` or the GLSL export computes later.
+
+    Attributes
+    ----------
+    method : str
+        The canonical method name.
+    n : float
+        The exponent, as validated (a float).
+    epicenter : float
+        The epicenter's lower bound $y_e$: the error was measured where $t^n \ge y_e$.
+    params : dict
+        The method's parameters for ``n`` (the fitted one included), by name.
+    max_relative_error : float
+        The largest $|f(t)/t^n - 1|$ on the epicenter.
+    argmax_t : float
+        The cosine $t$ at which that error is reached.
+    argmax_theta : float
+        The same point as an angle, $\arccos t$ in radians.
+    overshoot : float
+        The largest $f/t^n - 1$ on the epicenter, 0 where the lobe never exceeds $t^n$.
+    undershoot : float
+        The largest $1 - f/t^n$ on the epicenter, 0 where the lobe never falls below $t^n$.
+    monotonic : bool
+        Whether the lobe never rises as $t$ falls, checked on a dense grid of [0, 1].
+    options : dict
+        The options the method was prepared with (``epicenter`` left out).
     """
 
     method: str
@@ -55,11 +80,29 @@ def fit(method: str, n, epicenter: float = 0.6, **options) -> FitResult:
     and ``pow2-linear``) get its minimax value; for the others the documented parameters are
     used and measured. An option that fixes the free parameter is honoured.
 
+    Parameters
+    ----------
+    method : str
+        A method name, in any spelling that :func:`specshade.canonical_name` accepts.
+    n : float
+        Specular exponent, finite, within the method's range (most: [1, 1024]).
+    epicenter : float, default 0.6
+        The epicenter's lower bound $y_e$, in [1e-10, 1): the error is measured where
+        $t^n \ge y_e$. Methods that take an ``epicenter`` option are also fitted there.
+    **options
+        The method's own options (see ``get_method(method).options``).
+
     Returns
     -------
     FitResult
         ``params``, ``max_relative_error`` on the epicenter and where it is reached
         (``argmax_t``, ``argmax_theta``), and ``monotonic`` over all of [0, 1].
+
+    Raises
+    ------
+    ValueError
+        For an unknown method or option, an invalid option value, or an ``n`` or
+        ``epicenter`` outside its range.
 
     Examples
     --------

@@ -35,13 +35,40 @@ PAPER_SQUARINGS = range(0, 6)
 
 @dataclass(frozen=True)
 class BestResult:
-    """What :func:`best` chose.
+    r"""What :func:`best` chose.
 
     ``specular(t, n, method=r.method, **r.options)`` and
     ``operation_counts(r.method, n, **r.options)`` reproduce it; ``operation_counts`` here
     also holds ``fmas``, the multiply-adds of the formula that fuse into one instruction.
     ``considered`` lists every candidate within the budget with its error under the
     criterion, best first.
+
+    Attributes
+    ----------
+    method : str
+        The canonical name of the chosen method.
+    options : dict
+        The options it was chosen with (degree, squarings and the like).
+    n : float
+        The exponent.
+    criterion : str
+        ``"relative"`` or ``"absolute"``, as passed to :func:`best`.
+    epicenter : float
+        The epicenter's lower bound $y_e$ the relative error was measured on.
+    formula : str
+        The method's formula, as its :class:`~specshade.LobeMethod` record writes it.
+    params : dict
+        The method's parameters for ``n``, by name.
+    max_relative_error : float
+        The largest $|f/t^n - 1|$ on the epicenter $t^n \ge y_e$.
+    max_absolute_error : float
+        The largest $|f - t^n|$ on [0, 1].
+    operation_counts : dict
+        Operations per evaluation by kind, as :func:`specshade.operation_counts` gives them,
+        and ``fmas``.
+    considered : list of dict
+        Every candidate within the budget, best first: ``method``, ``options``, ``error``
+        (under the criterion) and ``multiplications``.
     """
 
     method: str

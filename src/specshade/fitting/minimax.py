@@ -28,7 +28,19 @@ GRID_POINTS = 2049
 
 @dataclass(frozen=True)
 class ErrorExtrema:
-    """Largest over- and undershoot of the relative error on the epicenter."""
+    r"""Largest over- and undershoot of the relative error on the epicenter.
+
+    Attributes
+    ----------
+    overshoot : float
+        $\max(\max_t e(t), 0)$: how far the lobe rises above $t^n$, relatively.
+    overshoot_t : float
+        The cosine where the overshoot is reached.
+    undershoot : float
+        $\max(-\min_t e(t), 0)$: how far the lobe falls below $t^n$, relatively.
+    undershoot_t : float
+        The cosine where the undershoot is reached.
+    """
 
     overshoot: float  # max(e, 0)
     overshoot_t: float
@@ -75,7 +87,31 @@ def _refine(prepared, n, sign, t_grid, values, index):
 
 
 def error_extrema(prepared: Prepared, n: float, epicenter: float = 0.6) -> ErrorExtrema:
-    """Largest over- and undershoot of the relative error on $t \\in [y_e^{1/n}, 1]$."""
+    """Largest over- and undershoot of the relative error on $t \\in [y_e^{1/n}, 1]$.
+
+    Each is found on a grid of 2049 cosines and refined by a bounded search between the
+    extremum's neighbours.
+
+    Parameters
+    ----------
+    prepared : Prepared
+        The method made ready for ``n`` (:func:`specshade.lobes.prepare`).
+    n : float
+        The exponent of the reference $t^n$; positive.
+    epicenter : float, default 0.6
+        The epicenter's lower bound $y_e$, in (0, 1) (not checked here).
+
+    Returns
+    -------
+    ErrorExtrema
+        Both extrema, each at least 0, and where they are reached.
+
+    Examples
+    --------
+    >>> from specshade.lobes import prepare
+    >>> error_extrema(prepare("exact", 8), 8).max_relative_error
+    0.0
+    """
     t_low = epicenter_low(n, epicenter)
     s = np.linspace(0.0, 1.0, GRID_POINTS)
     t_grid = 1.0 - (1.0 - t_low) * s
@@ -96,7 +132,28 @@ def monotonicity_grid(n: float, epicenter: float = 0.6) -> np.ndarray:
 
 
 def is_monotonic(prepared: Prepared, n: float, tolerance: float = 1e-12) -> bool:
-    """Whether the lobe never rises as $t$ falls on [0, 1] (checked on a dense grid)."""
+    """Whether the lobe never rises as $t$ falls on [0, 1] (checked on a dense grid).
+
+    Parameters
+    ----------
+    prepared : Prepared
+        The method made ready for ``n`` (:func:`specshade.lobes.prepare`).
+    n : float
+        The exponent; it places the grid's dense part where the lobe lives.
+    tolerance : float, default 1e-12
+        The largest rise between neighbouring grid points that still counts as not rising.
+
+    Returns
+    -------
+    bool
+        True where every value is finite and none rises by more than ``tolerance``.
+
+    Examples
+    --------
+    >>> from specshade.lobes import prepare
+    >>> is_monotonic(prepare("exact", 8), 8)
+    True
+    """
     t = monotonicity_grid(n)
     with np.errstate(all="ignore"):
         f = np.asarray(prepared.formula(t, *prepared.args), dtype=np.float64)

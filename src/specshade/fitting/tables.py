@@ -98,7 +98,32 @@ def _row_index():
 
 
 def fitted(method: str, n: float, squarings: int | None, epicenter: float = TABLE_EPICENTER):
-    """``(parameter, max_relative_error)``: from the shipped table where it covers the case."""
+    """``(parameter, max_relative_error)``: from the shipped table where it covers the case.
+
+    Parameters
+    ----------
+    method : str
+        A canonical name from :data:`FITTED_METHODS`.
+    n : float
+        The exponent; the table covers the integers in [1, 256].
+    squarings : int or None
+        The number of squarings ``j`` (the table holds 0..5); ``None`` for
+        ``scaled-schlick``, which has none.
+    epicenter : float, default 0.6
+        The epicenter's lower bound; only 0.6 is tabulated.
+
+    Returns
+    -------
+    tuple of (float, float)
+        The minimax parameter (``a`` or ``k``) and its largest relative error on the
+        epicenter; fitted on demand (and cached) where the table does not cover the case.
+
+    Examples
+    --------
+    >>> parameter, error = fitted("scaled-schlick", 64, None)
+    >>> round(parameter, 3), round(error, 4)
+    (78.975, 0.0207)
+    """
     entry = _table_entry(method, n, squarings, epicenter)
     if entry is not None:
         return entry
@@ -106,7 +131,18 @@ def fitted(method: str, n: float, squarings: int | None, epicenter: float = TABL
 
 
 def fitted_parameter(method: str, n: float, squarings: int | None, epicenter: float) -> float:
-    """The minimax parameter (``a`` or ``k``) of ``method`` for ``n`` and ``squarings``."""
+    """The minimax parameter (``a`` or ``k``) of ``method`` for ``n`` and ``squarings``.
+
+    Parameters
+    ----------
+    method, n, squarings, epicenter
+        As for :func:`fitted`.
+
+    Returns
+    -------
+    float
+        The first item of :func:`fitted`'s result.
+    """
     return fitted(method, n, squarings, epicenter)[0]
 
 
@@ -114,7 +150,31 @@ def choose_squarings(
     method: str, n: float, target_error: float, max_squarings: int, epicenter: float
 ) -> int:
     """The smallest ``j <= max_squarings`` whose fitted error is at most ``target_error``;
-    where none reaches it, the ``j`` with the smallest fitted error."""
+    where none reaches it, the ``j`` with the smallest fitted error.
+
+    Parameters
+    ----------
+    method : str
+        ``"pow2-schlick"`` or ``"pow2-linear"`` (canonical names).
+    n : float
+        The exponent.
+    target_error : float
+        The largest relative error on the epicenter that is good enough.
+    max_squarings : int
+        The most squarings to consider, at least 0.
+    epicenter : float
+        The epicenter's lower bound, as for :func:`fitted`.
+
+    Returns
+    -------
+    int
+        The chosen number of squarings, in ``[0, max_squarings]``.
+
+    Examples
+    --------
+    >>> choose_squarings("pow2-schlick", 64, 0.01, 5, 0.6)
+    2
+    """
     errors = [fitted(method, n, j, epicenter)[1] for j in range(max_squarings + 1)]
     for j, error in enumerate(errors):
         if error <= target_error:
@@ -123,7 +183,24 @@ def choose_squarings(
 
 
 def generate_tables(n_values=TABLE_N, progress=None) -> dict:
-    """Fit every shipped column afresh; ``progress(done, total)`` is called as it goes."""
+    """Fit every shipped column afresh; ``progress(done, total)`` is called as it goes.
+
+    Parameters
+    ----------
+    n_values : sequence of int, default 1..256
+        The exponents to fit, the table's rows.
+    progress : callable, optional
+        ``progress(done, total)``, called after each fit with the fits done and the number
+        to do; ``None`` reports nothing.
+
+    Returns
+    -------
+    dict
+        ``"epicenter"`` (0.6), ``"n"`` (the rows), ``"scaled-schlick"`` (one column), and
+        ``"pow2-schlick"`` and ``"pow2-linear"``, each a column per squarings ``"0"`` to
+        ``"5"``; a column is ``{"parameter": [...], "max_relative_error": [...]}``. The layout
+        that :func:`write_tables` writes and the lookups read.
+    """
     columns = [("scaled-schlick", None)] + [
         (method, j) for method in ("pow2-schlick", "pow2-linear") for j in TABLE_SQUARINGS
     ]
@@ -153,7 +230,22 @@ def generate_tables(n_values=TABLE_N, progress=None) -> dict:
 
 
 def write_tables(tables: dict, path: Path | None = None) -> Path:
-    """Write ``tables`` as compact JSON, atomically (:mod:`specshade._files`)."""
+    """Write ``tables`` as compact JSON, atomically (:mod:`specshade._files`).
+
+    The cached shipped tables are dropped, so later lookups read the file written.
+
+    Parameters
+    ----------
+    tables : dict
+        Tables in the layout of :func:`generate_tables`.
+    path : path-like, optional
+        Where to write; ``None`` writes the shipped file, ``data/tables.json`` in the package.
+
+    Returns
+    -------
+    pathlib.Path
+        The path written.
+    """
     path = Path(path) if path is not None else table_path()
     write_json(path, tables, indent=None, separators=(",", ":"))
     _shipped_tables.cache_clear()

@@ -97,12 +97,39 @@ _SPELLINGS = {name: name for name in METHODS} | _ALIASES
 
 
 def method_names() -> list[str]:
-    """The canonical method names, in registry order."""
+    """The canonical method names, in registry order.
+
+    Returns
+    -------
+    list of str
+        A new list of the keys of :data:`METHODS`.
+
+    Examples
+    --------
+    >>> method_names()[:2]
+    ['exact', 'taylor']
+    """
     return list(METHODS)
 
 
 def canonical_name(method: str) -> str:
     """The canonical name of ``method``; case and separators are ignored.
+
+    Parameters
+    ----------
+    method : str
+        A canonical name, an alias (``"blinn"``, ``"formula4"``, ...) or either spelled with
+        any case and any separators (``"Kuijk_Blake"``).
+
+    Returns
+    -------
+    str
+        The key of :data:`METHODS` that ``method`` names.
+
+    Raises
+    ------
+    ValueError
+        If ``method`` is not a string or names no method; the message lists the valid names.
 
     Examples
     --------
@@ -123,7 +150,28 @@ def canonical_name(method: str) -> str:
 
 
 def get_method(method: str) -> LobeMethod:
-    """The :class:`LobeMethod` record of ``method`` (any accepted spelling)."""
+    """The :class:`LobeMethod` record of ``method`` (any accepted spelling).
+
+    Parameters
+    ----------
+    method : str
+        A method name, in any spelling that :func:`canonical_name` accepts.
+
+    Returns
+    -------
+    LobeMethod
+        The registry's record (shared, immutable).
+
+    Raises
+    ------
+    ValueError
+        If ``method`` names no method.
+
+    Examples
+    --------
+    >>> get_method("Pow2_Schlick").name
+    'pow2-schlick'
+    """
     return METHODS[canonical_name(method)]
 
 
@@ -167,6 +215,34 @@ def prepare(method: str, n, **options) -> Prepared:
     The result is cached: fitted parameters are looked up (or fitted) once per
     ``(method, n, options)``, the options keyed by value and type; the cached
     :class:`Prepared` is immutable, so no caller can change what the next one gets.
+
+    Parameters
+    ----------
+    method : str
+        A method name, in any spelling that :func:`canonical_name` accepts.
+    n : float
+        Specular exponent, finite, within the method's ``n_range`` (most: [1, 1024]).
+    **options
+        The method's own options (see ``get_method(method).options``): numbers, strings,
+        booleans or ``None``.
+
+    Returns
+    -------
+    Prepared
+        The formula and its per-``n`` constants, shared by every caller with the same
+        arguments.
+
+    Raises
+    ------
+    ValueError
+        For an unknown method or option, an option value that is not a number, string,
+        boolean or ``None`` or that the method refuses, or an ``n`` that is not a finite real
+        number within the method's range.
+
+    Examples
+    --------
+    >>> prepare("exact", 8).args
+    (8.0,)
     """
     record = METHODS[canonical_name(method)]
     low, high = record.n_range

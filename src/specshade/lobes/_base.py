@@ -53,6 +53,17 @@ class Prepared:
     down: ``args`` is a tuple of scalars, tuples and read-only arrays, ``params`` a read-only
     mapping whose lists are stored as tuples (:func:`specshade.fit` hands out a fresh,
     mutable copy).
+
+    Parameters
+    ----------
+    formula : callable
+        ``formula(t, *args)``: the lobe on a clamped cosine ``t`` in [0, 1].
+    args : tuple
+        The formula's per-``n`` constants after ``t``; frozen on construction (lists become
+        tuples, arrays read-only copies).
+    params : mapping
+        The public view of the parameters, by name; frozen on construction into a read-only
+        mapping.
     """
 
     formula: Callable[..., Any]
@@ -122,7 +133,9 @@ class LobeMethod:
     free_parameter
         The name of the parameter the fitter adjusts (``None`` where there is none).
     n_range
-        The exponents the method accepts.
+        The exponents the method accepts, ``(low, high)``, both included.
+    notes
+        Further remarks on the method, free text; empty where there are none.
     runtime
         ``runtime(**options) -> RuntimeForm``: the method with ``n`` a run-time value
         (``None`` where it has no such form); it refuses options that depend on ``n``.
