@@ -35,6 +35,30 @@ def rewrite(graph: Graph, rule, extra_inputs=()) -> Graph:
     already replayed (:class:`Traced` values) and the new inputs by name (``extra_inputs``,
     added after the graph's own); it returns a :class:`Traced` value to stand for the node
     (written with the operations of a formula), or ``None`` to keep the operation.
+
+    Parameters
+    ----------
+    graph : Graph
+        The graph to replay; it is not changed.
+    rule : callable
+        ``rule(node, operands, inputs) -> Traced or None``, called once per operation node
+        in the graph's order (inputs, constants and tables are copied as they are).
+    extra_inputs : sequence of str, default ()
+        Names of inputs to add to the new graph, handed to ``rule`` in ``inputs``.
+
+    Returns
+    -------
+    Graph
+        The new graph: the same fields (method, ``n``, parameters, notes), only the nodes
+        the output depends on, and the graph's inputs followed by ``extra_inputs``.
+
+    Examples
+    --------
+    >>> from specshade.codegen.trace import trace
+    >>> from specshade.lobes import prepare
+    >>> graph = trace(prepare("schlick", 8))
+    >>> rewrite(graph, lambda node, operands, inputs: None).count("divide")
+    1
     """
     recorder = _Recorder()
     values: dict = {}
@@ -68,6 +92,16 @@ def fuse_multiply_add(graph: Graph) -> Graph:
     product has no other use turned into one ``fma`` node: rounded once instead of twice.
 
     Where both operands of an addition are such products, the left one is fused.
+
+    Parameters
+    ----------
+    graph : Graph
+        The graph to copy; it is not changed.
+
+    Returns
+    -------
+    Graph
+        The fused copy, with the same fields and inputs.
 
     Examples
     --------

@@ -467,7 +467,15 @@ def trace(
     prepared
         A :class:`specshade.lobes.Prepared`, as :func:`specshade.lobes.prepare` returns it.
     method, n, params, formula
-        Recorded on the graph for the emitted code's comments.
+        Recorded on the graph for the emitted code's comments: the method's name, its
+        exponent (``None`` for none), its parameters (``None``: ``prepared.params``) and its
+        formula text.
+
+    Returns
+    -------
+    Graph
+        The graph from the input ``t`` through the clamp and the formula to the output:
+        the result clipped to [0, 1], and 0 where ``t`` is negative or NaN.
 
     Raises
     ------
@@ -516,7 +524,34 @@ def _finish(recorder: _Recorder, inputs: tuple, clamped: Traced, result, **field
 
 
 def trace_method(method: str, n, **options) -> Graph:
-    """:func:`trace` of ``method`` prepared for ``n`` (options as for ``specular``)."""
+    """:func:`trace` of ``method`` prepared for ``n`` (options as for ``specular``).
+
+    Parameters
+    ----------
+    method : str
+        A method name, in any spelling that :func:`specshade.canonical_name` accepts.
+    n : float
+        Specular exponent, within the method's range.
+    **options
+        The method's own options, as for :func:`specshade.specular`.
+
+    Returns
+    -------
+    Graph
+        The graph, with the method's canonical name, ``n``, parameters and formula recorded.
+
+    Raises
+    ------
+    ValueError
+        For an unknown method or option, an invalid option value or an ``n`` out of range.
+    TraceError
+        Where the formula uses something a graph of float32 operations cannot hold.
+
+    Examples
+    --------
+    >>> trace_method("schlick", 8).count("divide")
+    1
+    """
     from ..lobes import get_method, prepare
 
     record = get_method(method)
@@ -532,6 +567,19 @@ def trace_runtime(method: str, **options) -> Graph:
     The method record's :class:`~specshade.lobes.RuntimeForm` computes the per-``n``
     constants from ``n``, which is first clamped to the method's range (NaN to its lower
     end): ``min(max(n, low), high)``, written as ``fmin(fmax(n, low), high)``.
+
+    Parameters
+    ----------
+    method : str
+        A method name, in any spelling that :func:`specshade.canonical_name` accepts.
+    **options
+        The method's own options; none may depend on ``n``.
+
+    Returns
+    -------
+    Graph
+        The graph with inputs ``t`` and ``n``, ``n=None`` recorded, and the run-time form's
+        parameters and notes.
 
     Raises
     ------
@@ -574,7 +622,36 @@ def trace_runtime(method: str, **options) -> Graph:
 
 def method_graph(method: str, n=None, *, uniform: bool = False, **options) -> Graph:
     """:func:`trace_method` at ``n``, or with ``uniform=True`` (and ``n=None``)
-    :func:`trace_runtime`: the graph that the shader exports print."""
+    :func:`trace_runtime`: the graph that the shader exports print.
+
+    Parameters
+    ----------
+    method : str
+        A method name, in any spelling that :func:`specshade.canonical_name` accepts.
+    n : float, optional
+        Specular exponent, within the method's range; required unless ``uniform=True``,
+        and then it must be ``None``.
+    uniform : bool, default False
+        Take the exponent at run time (an input ``n`` of the graph).
+    **options
+        The method's own options, as for :func:`specshade.specular`.
+
+    Returns
+    -------
+    Graph
+        The graph of :func:`trace_method` or of :func:`trace_runtime`.
+
+    Raises
+    ------
+    ValueError
+        Where ``uniform`` is not a bool, ``n`` is missing (or given with ``uniform=True``),
+        and as :func:`trace_method` and :func:`trace_runtime` raise.
+
+    Examples
+    --------
+    >>> method_graph("schlick", uniform=True).n is None
+    True
+    """
     if not isinstance(uniform, bool):
         raise ValueError(f"uniform = {uniform!r} must be True or False")
     if uniform:
