@@ -154,6 +154,21 @@ def glsl_float(value) -> str:
     """``value`` rounded to float32, as a GLSL float literal that reads back exactly (the one
     literal writer, :func:`specshade.codegen.emit.float32_literal`).
 
+    Parameters
+    ----------
+    value : float
+        A real number (or anything ``float()`` accepts) whose float32 rounding is finite.
+
+    Returns
+    -------
+    str
+        The shortest-enough decimal with a ``.`` or exponent, so GLSL reads it as a float.
+
+    Raises
+    ------
+    ValueError
+        Where ``value`` is not a number or rounds to an infinite or NaN float32.
+
     Examples
     --------
     >>> glsl_float(64), glsl_float(0.1), glsl_float(-2.5e-7)
@@ -311,12 +326,46 @@ def export_lobe(
     version: str = "330",
     **options,
 ) -> GLSLLobe:
-    """Export ``method`` as GLSL; see :func:`glsl_function` for the arguments.
+    r"""Export ``method`` as GLSL; see :func:`glsl_function` for the arguments.
+
+    Parameters
+    ----------
+    method : str
+        A name from :func:`specshade.method_names` (any spelling it accepts).
+    n : float, optional
+        The exponent, baked in, within the method's range; ``None`` with ``uniform=True``.
+    uniform : bool, default False
+        Take ``n`` as a run-time argument: ``float spec_lobe(float t, float n)``.
+    precision : {None, "highp", "mediump"}, default None
+        The precision qualifier of every float; ``"mediump"`` is refused where fp16 cannot
+        hold the lobe's values.
+    one_minus_t : {"direct", "cross"}, default "direct"
+        ``"cross"`` also prints ``float spec_lobe_nh(vec3 N, vec3 H)``, which takes
+        $1 - N\cdot H$ from the cross product (module notes).
+    arccos : {"polynomial", "builtin"}, default "polynomial"
+        Cephes' float32 polynomial for each $\arccos$, or GLSL's ``acos``.
+    lut_storage : {"texture", "array"}, default "texture"
+        Where a table lives: a ``sampler2D`` (see :attr:`GLSLLobe.textures`) or a
+        ``const float[]`` in the code (at most :data:`MAX_BAKED_SAMPLES` entries).
+    name : str, default "spec_lobe"
+        The function's name, a GLSL identifier without a ``gl_`` prefix or ``__``; the
+        sampler and the vector variant are named after it.
+    version : str, default "330"
+        The GLSL version the code is written for: ``"330"``, ``"300 es"``, ``"100"`` or
+        ``"450"``.
+    **options
+        The method's own options, as for :func:`specshade.specular`.
 
     Returns
     -------
     GLSLLobe
         The code, the function names and what must be bound (textures) to run it.
+
+    Raises
+    ------
+    ValueError
+        For an unknown method or option, an invalid ``n``, option or exporter choice, a
+        baked table too large, or a lobe that mediump cannot hold.
 
     Examples
     --------
@@ -464,6 +513,23 @@ def glsl_arccos(mode: str = "polynomial", name: str = "spec_arccos") -> str:
     """``float name(float t)``: $\\arccos t$ for $t \\in [0, 1]$ (clamped there) exactly as
     the angle methods compute it (``mode`` as their ``arccos`` option), to measure it in a
     driver.
+
+    Parameters
+    ----------
+    mode : {"polynomial", "builtin"}, default "polynomial"
+        Cephes' float32 polynomial, or GLSL's ``acos``.
+    name : str, default "spec_arccos"
+        The function's name, a GLSL identifier.
+
+    Returns
+    -------
+    str
+        The GLSL function, ending in a newline.
+
+    Raises
+    ------
+    ValueError
+        For an unknown ``mode`` or a ``name`` that is not an identifier.
 
     Examples
     --------
