@@ -141,6 +141,38 @@ def frame_points(
     projection is centred; two rounds of this are exact to a few per cent of the margin.
     For wide images the vertical ``field_of_view`` is narrowed so that the horizontal one is
     at most 50 degrees.
+
+    Parameters
+    ----------
+    points : array_like, shape (m, 3)
+        The points to frame, world coordinates (a single point is accepted).
+    aspect : float
+        The image's width over its height, positive.
+    direction : tuple of 3 floats, default (0.0, 0.0, 1.0)
+        From the scene towards the eye; normalized, not zero.
+    up : tuple of 3 floats, default (0.0, 1.0, 0.0)
+        The world direction that appears upwards; not parallel to ``direction``.
+    field_of_view : float, default 35.0
+        The vertical field of view in degrees (narrowed for wide images, see above).
+    margin : float, default 1.06
+        How much larger than the points' projection the image is, at least 1 to keep them
+        all inside.
+
+    Returns
+    -------
+    Camera
+        The camera, its near plane a small fraction of the points' bounding radius.
+
+    Raises
+    ------
+    ValueError
+        Where ``direction`` or ``up`` is zero or not finite, or they are parallel.
+
+    Examples
+    --------
+    >>> camera = frame_points([[-1.0, -1.0, 0.0], [1.0, 1.0, 0.0]], 1.0)
+    >>> camera.target
+    (0.0, 0.0, 0.0)
     """
     points = np.atleast_2d(np.asarray(points, dtype=np.float64))
     direction = unit(direction, "view direction")
@@ -200,7 +232,25 @@ def frame_bounds(
     margin: float = 1.06,
 ) -> Camera:
     """A camera from ``direction`` that sees the whole box ``bounds`` (``(2, 3)``: lowest and
-    highest corner, world coordinates): :func:`frame_points` of its eight corners."""
+    highest corner, world coordinates): :func:`frame_points` of its eight corners.
+
+    Parameters
+    ----------
+    bounds : array_like, shape (2, 3)
+        The box's lowest and highest corner, world coordinates.
+    aspect, direction, up, field_of_view, margin
+        As for :func:`frame_points`.
+
+    Returns
+    -------
+    Camera
+        The camera of :func:`frame_points`.
+
+    Raises
+    ------
+    ValueError
+        As :func:`frame_points` raises.
+    """
     bounds = np.asarray(bounds, dtype=np.float64)
     corners = np.array(
         [

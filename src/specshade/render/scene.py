@@ -72,6 +72,29 @@ class Light:
     Use :meth:`directional` or :meth:`point`. ``color * intensity`` is the light's strength:
     a directional light of strength 1 gives a white Lambertian surface facing it the
     radiance 1; a point light's strength falls off as the inverse square of the distance.
+
+    Parameters
+    ----------
+    kind : {"directional", "point"}
+        What the light is.
+    vector : tuple of 3 floats
+        For a directional light the direction from the scene towards it (normalized on
+        construction; not zero); for a point light its position. World coordinates.
+    color : tuple of 3 floats, default (1.0, 1.0, 1.0)
+        Linear RGB, each finite and at least 0.
+    intensity : float, default 1.0
+        The factor on ``color``, finite and at least 0.
+
+    Raises
+    ------
+    ValueError
+        For an unknown ``kind``, a ``vector`` that is not 3 finite numbers (or is zero for a
+        directional light), or a negative or non-finite colour or intensity.
+
+    Examples
+    --------
+    >>> Light.directional((0.0, 0.0, 2.0)).vector
+    (0.0, 0.0, 1.0)
     """
 
     kind: str
@@ -104,7 +127,15 @@ class Light:
 
 @dataclass(frozen=True)
 class Label:
-    """Text drawn on the 8-bit image, centred on the projection of ``anchor`` (world)."""
+    """Text drawn on the 8-bit image, centred on the projection of ``anchor`` (world).
+
+    Parameters
+    ----------
+    anchor : tuple of 3 floats
+        The point, in world coordinates, whose projection the text is centred on.
+    text : str
+        The text to draw.
+    """
 
     anchor: tuple
     text: str
@@ -134,6 +165,15 @@ class Scene:
         Linear RGB of pixels that no triangle covers.
     labels
         :class:`Label` objects, drawn on the 8-bit image after rendering.
+    name : str, default "scene"
+        The scene's name, reported in render and comparison records.
+    info : dict, optional
+        Free facts about the scene's origin (a mesh file's ``"path"``); not compared.
+
+    Raises
+    ------
+    ValueError
+        Where there is no mesh, or a mesh, material, light or camera is not of its class.
     """
 
     meshes: tuple
@@ -229,6 +269,20 @@ def default_lights(bounds, camera: Camera) -> tuple:
     """A key light above left of the camera and a weaker warm point light to its right.
 
     Placed relative to the camera and sized to the scene, so every scene is lit alike.
+
+    Parameters
+    ----------
+    bounds : array_like, shape (2, 3)
+        The scene's lowest and highest corner, world coordinates.
+    camera : Camera
+        The camera the lights are placed around.
+
+    Returns
+    -------
+    tuple of Light
+        ``(key, fill)``: a directional key light of intensity 0.9 and a warm point light
+        three bounding radii from the centre, its intensity scaled by the square of that
+        distance so that it lights the scene alike at any size.
     """
     bounds = np.asarray(bounds, dtype=np.float64)
     center = 0.5 * (bounds[0] + bounds[1])
@@ -251,7 +305,13 @@ def default_lights(bounds, camera: Camera) -> tuple:
 
 def mesh_folder() -> Path:
     """The shared mesh folder: ``$SPECSHADE_MESHES``, else ``../shared/meshes`` beside the
-    repository (it may not exist)."""
+    repository (it may not exist).
+
+    Returns
+    -------
+    pathlib.Path
+        The folder; not checked for existence.
+    """
     override = os.environ.get(MESHES_ENVIRONMENT_VARIABLE)
     if override:
         return Path(override)
@@ -286,7 +346,18 @@ SHADOWED_SUFFIX = "-mesh"
 
 def scene_names() -> list[str]:
     """Every name :func:`load_scene` accepts here: the built-in scenes, always, then the
-    shared meshes where their folder is present."""
+    shared meshes where their folder is present.
+
+    Returns
+    -------
+    list of str
+        ``sphere``, ``torus``, ``spheres``, ``teapot``, ``knot``, then the shared meshes.
+
+    Examples
+    --------
+    >>> scene_names()[:5]
+    ['sphere', 'torus', 'spheres', 'teapot', 'knot']
+    """
     return list(GENERATED_SCENES) + [
         name for name in shared_mesh_names() if name not in GENERATED_SCENES
     ]
@@ -299,7 +370,32 @@ def sphere_mesh(
     material: Material | None = None,
     name: str = "sphere",
 ) -> Mesh:
-    """A subdivided icosahedron with exact normals (the normalized positions)."""
+    """A subdivided icosahedron with exact normals (the normalized positions).
+
+    Parameters
+    ----------
+    subdivisions : int, default 5
+        The icosahedron's subdivision level $s$: $10 \\cdot 4^s + 2$ vertices,
+        $20 \\cdot 4^s$ triangles.
+    center : tuple of 3 floats, default (0.0, 0.0, 0.0)
+        The centre, world coordinates.
+    radius : float, default 1.0
+        The radius.
+    material : Material, optional
+        The mesh's material; ``None`` gives the default :class:`Material`.
+    name : str, default "sphere"
+        The mesh's name.
+
+    Returns
+    -------
+    Mesh
+        The sphere.
+
+    Examples
+    --------
+    >>> sphere_mesh(1).triangles.shape
+    (80, 3)
+    """
     import trimesh
 
     base = trimesh.creation.icosphere(subdivisions=int(subdivisions), radius=1.0)
@@ -319,7 +415,33 @@ def torus_mesh(
     tilt_degrees: float = 60.0,
     material: Material | None = None,
 ) -> Mesh:
-    """A torus around the y axis, tilted about x by ``tilt_degrees``, with exact normals."""
+    """A torus around the y axis, tilted about x by ``tilt_degrees``, with exact normals.
+
+    Parameters
+    ----------
+    major : float, default 1.0
+        The distance from the torus's centre to the tube's centre.
+    minor : float, default 0.4
+        The tube's radius.
+    segments : int, default 128
+        Vertices around the y axis.
+    rings : int, default 48
+        Vertices around the tube.
+    tilt_degrees : float, default 60.0
+        The rotation about the x axis, in degrees.
+    material : Material, optional
+        The mesh's material; ``None`` gives the default :class:`Material`.
+
+    Returns
+    -------
+    Mesh
+        The torus, named ``"torus"``: ``segments * rings`` vertices, twice as many triangles.
+
+    Examples
+    --------
+    >>> torus_mesh(segments=8, rings=4).triangles.shape
+    (64, 3)
+    """
     u = np.linspace(0.0, 2.0 * np.pi, segments, endpoint=False)
     v = np.linspace(0.0, 2.0 * np.pi, rings, endpoint=False)
     uu, vv = np.meshgrid(u, v, indexing="ij")
@@ -404,6 +526,12 @@ def load_scene(
     view_direction
         For automatic framing: from the scene's centre towards the eye, instead of the
         scene's own (ignored with ``camera``).
+
+    Returns
+    -------
+    Scene
+        The scene, with the replacements given (a :class:`Scene` passed as
+        ``name_or_path`` is returned with them).
 
     Raises
     ------
