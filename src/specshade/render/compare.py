@@ -39,7 +39,32 @@ MIN_COMPARE_SIDE = 7
 
 
 def image_metrics(reference: np.ndarray, image: np.ndarray) -> dict:
-    """The module's metrics of ``image`` against ``reference`` (both ``(H, W, 3)`` in [0, 1])."""
+    """The module's metrics of ``image`` against ``reference`` (both ``(H, W, 3)`` in [0, 1]).
+
+    Parameters
+    ----------
+    reference : numpy.ndarray, shape (H, W, 3)
+        The reference image, values in [0, 1] (8-bit sRGB divided by 255, or linear);
+        ``H`` and ``W`` at least 7 for SSIM's window.
+    image : numpy.ndarray, shape (H, W, 3)
+        The image compared, of the same shape and scale.
+
+    Returns
+    -------
+    dict
+        ``max_abs_error`` and ``mean_abs_error`` over all channels, ``psnr`` in dB (``None``
+        for identical images), ``ssim`` (7 x 7 window, per channel) and
+        ``share_off_by_more_than_1_255``: the share of pixels whose largest channel
+        difference exceeds 1/255.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> same = np.zeros((8, 8, 3))
+    >>> metrics = image_metrics(same, same)
+    >>> metrics["psnr"], metrics["ssim"], metrics["max_abs_error"]
+    (None, 1.0, 0.0)
+    """
     from skimage.metrics import peak_signal_noise_ratio, structural_similarity
 
     reference = np.asarray(reference, dtype=np.float64)

@@ -60,7 +60,32 @@ def resolve_frame(scene, size, shading, cosine, camera=None, lights=None) -> Fra
 
 
 def validate_size(size, minimum: int = 1) -> tuple[int, int]:
-    """``(width, height)`` as two integers in [``minimum``, 8192], or ``ValueError``."""
+    """``(width, height)`` as two integers in [``minimum``, 8192], or ``ValueError``.
+
+    Parameters
+    ----------
+    size : pair of int
+        ``(width, height)`` in pixels; floats with an integer value are accepted, booleans
+        are not.
+    minimum : int, default 1
+        The smallest width and height accepted.
+
+    Returns
+    -------
+    tuple of (int, int)
+        The width and the height, as Python integers.
+
+    Raises
+    ------
+    ValueError
+        Where ``size`` is not a pair, or either side is not an integer or lies outside
+        [``minimum``, :data:`MAX_IMAGE_SIDE`].
+
+    Examples
+    --------
+    >>> validate_size((640.0, 480))
+    (640, 480)
+    """
     try:
         width, height = size
     except (TypeError, ValueError):

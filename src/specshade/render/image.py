@@ -38,7 +38,18 @@ def _encode(first_row, end_row, step, linear, out, quantize):
 
 
 def encode_srgb(linear: np.ndarray) -> np.ndarray:
-    """Linear RGB to sRGB-encoded floats in [0, 1] (clipped)."""
+    """Linear RGB to sRGB-encoded floats in [0, 1] (clipped).
+
+    Parameters
+    ----------
+    linear : numpy.ndarray, shape (H, W, C)
+        Linear values, any real dtype; NaN and negatives encode to 0, values above 1 to 1.
+
+    Returns
+    -------
+    numpy.ndarray
+        float32, ``linear``'s shape: the sRGB transfer function (IEC 61966-2-1) of each value.
+    """
     linear = np.ascontiguousarray(linear)
     out = np.empty(linear.shape, dtype=np.float32)
     run_in_parallel(_encode, linear.shape[0], linear, out, False, interleave=True)
@@ -46,7 +57,18 @@ def encode_srgb(linear: np.ndarray) -> np.ndarray:
 
 
 def to_srgb8(linear: np.ndarray) -> np.ndarray:
-    """Linear RGB to 8-bit sRGB, rounded to nearest."""
+    """Linear RGB to 8-bit sRGB, rounded to nearest.
+
+    Parameters
+    ----------
+    linear : numpy.ndarray, shape (H, W, C)
+        Linear values, as for :func:`encode_srgb`.
+
+    Returns
+    -------
+    numpy.ndarray
+        uint8, ``linear``'s shape: ``floor(255 * encoded + 0.5)``.
+    """
     linear = np.ascontiguousarray(linear)
     out = np.empty(linear.shape, dtype=np.uint8)
     run_in_parallel(_encode, linear.shape[0], linear, out, True, interleave=True)

@@ -98,13 +98,21 @@ def knot_mesh(
 
     Parameters
     ----------
-    segments
-        Rings along the curve (at least 3); ``sides``: vertices around each ring (at
-        least 3). The mesh has ``2 * segments * sides`` triangles: 131072 by default.
-    p, q
+    segments : int, default 1024
+        Rings along the curve, at least 3. The mesh has ``2 * segments * sides``
+        triangles: 131072 by default.
+    sides : int, default 64
+        Vertices around each ring, at least 3.
+    p, q : int, default 2 and 3
         Coprime positive integers: turns around the z axis and through the hole.
     material
         The mesh's :class:`~specshade.render.scene.Material` (the default one if ``None``).
+
+    Returns
+    -------
+    Mesh
+        The knot, named ``"knot"``, with exact normals; the arrays of the last four
+        ``(segments, sides, p, q)`` asked for are cached.
 
     Raises
     ------

@@ -507,6 +507,20 @@ def smooth_normals(
     The winding of each edge-connected part is made consistent after welding and before
     the normals are computed (:func:`consistent_winding`); the returned triangles carry it.
 
+    Parameters
+    ----------
+    positions : numpy.ndarray, shape (V, 3)
+        Vertex positions, finite (not checked here: :func:`make_mesh` checks them).
+    triangles : numpy.ndarray, shape (F, 3)
+        Integer indices into ``positions``.
+    crease_angle : float, default 60.0
+        Degrees, in [0, 180]: edges between triangles whose normals differ by more stay sharp.
+    weighting : {"angle", "area"}, default "angle"
+        The weight of each triangle's normal in a vertex normal.
+    weld_tolerance : float, default 1e-4
+        In [0, 1): positions closer than this fraction of the shortest edge at either of
+        them are welded (equal positions always are).
+
     Returns
     -------
     positions, triangles, normals, collapsed

@@ -62,6 +62,12 @@ def load_mesh_file(
     material
         A :class:`~specshade.render.scene.Material` for every mesh, instead of the file's.
 
+    Returns
+    -------
+    list of Mesh
+        One mesh per material and scene-graph node, positions in the file's world
+        coordinates (node transforms applied).
+
     Raises
     ------
     ValueError

@@ -64,6 +64,19 @@ LIGHT_POINT = 1
 def energy_normalization(n: float, cosine: str) -> float:
     r"""$\nu(n)$: $(n+8)/8$ for Blinn, $(n+2)/2$ for Phong ($\pi$ times the BRDF factor).
 
+    Parameters
+    ----------
+    n : float
+        The specular exponent.
+    cosine : {"half-vector", "reflected"}
+        Which lobe: Blinn's $N \cdot H$ (``"half-vector"``) or Phong's $R \cdot V$; any
+        other value is taken as ``"reflected"`` (not checked here).
+
+    Returns
+    -------
+    float
+        The factor that keeps the lobe's reflected energy independent of ``n``.
+
     Examples
     --------
     >>> energy_normalization(8.0, "half-vector"), energy_normalization(2.0, "reflected")
