@@ -38,6 +38,36 @@ def run_benchmark(
 
     Every argument is checked before anything is timed: a bad ``frame_size`` fails at once,
     not after the kernels.
+
+    Parameters
+    ----------
+    quick : bool, default False
+        The short run (see above).
+    size : int, optional
+        Values per kernel call, a positive integer; ``None``: 2**20 quick, 2**24 otherwise.
+    repeats : int, optional
+        Timed rounds per kernel measurement, a positive integer; ``None``: 3 quick, 7
+        otherwise.
+    frames : bool, default True
+        Also time whole frames (:func:`frame_benchmark`).
+    frame_size : pair of int, optional
+        ``(width, height)`` of the frames; ``None`` gives 1920x1080.
+    progress : callable, optional
+        ``progress(step, done, total)``, called after each measurement of each part.
+
+    Returns
+    -------
+    dict
+        ``"kernels"``: the result of :func:`kernel_benchmark`; with ``frames``, also
+        ``"frames"``: the result of :func:`frame_benchmark`.
+
+    Raises
+    ------
+    ValueError
+        For a ``quick`` or ``frames`` that is not a bool, a ``size`` or ``repeats`` that is
+        not a positive integer, a bad ``frame_size`` or a ``progress`` that is not callable.
+    RuntimeError
+        Where numba is not installed (the kernels' compiled path needs it).
     """
     from ..render import validate_size
 
@@ -61,5 +91,18 @@ def run_benchmark(
 
 
 def write_json(result: dict, path) -> Path:
-    """Write the benchmark's result as JSON, atomically (:mod:`specshade._files`)."""
+    """Write the benchmark's result as JSON, atomically (:mod:`specshade._files`).
+
+    Parameters
+    ----------
+    result : dict
+        A result of :func:`run_benchmark` (or of either part), JSON-serializable.
+    path : path-like
+        The file to write, indented by 2; replaced whole or not at all.
+
+    Returns
+    -------
+    pathlib.Path
+        The path written.
+    """
     return _files.write_json(path, result, indent=2)

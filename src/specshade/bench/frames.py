@@ -40,6 +40,33 @@ def frame_benchmark(
     driver). ``gl`` says which driver ran, or why none did. Scenes that cannot be loaded here
     (a shared mesh whose folder is absent, a missing file) are listed in ``skipped`` with the
     reason.
+
+    Parameters
+    ----------
+    scenes : sequence of str, default ("teapot", "knot")
+        Scene names or mesh paths, as :func:`specshade.render.load_scene` takes them.
+    methods : sequence of str, default ("exact", "pow2-schlick")
+        The lobe methods to time.
+    size : pair of int, default (1920, 1080)
+        ``(width, height)`` of each frame in pixels.
+    n : float, default 64.0
+        The specular exponent of every material.
+    repeats : int, default 5
+        Frames timed per case, a positive integer.
+    gl : bool, default True
+        Also time the OpenGL renderer where a context can be created.
+    progress : callable, optional
+        ``progress(step, done, total)``, called after each scene and method.
+
+    Returns
+    -------
+    dict
+        ``size``, ``n``, ``repeats``, ``records``, ``skipped`` and ``gl``, as above.
+
+    Raises
+    ------
+    ValueError
+        For a bad ``size`` or a ``repeats`` that is not a positive integer.
     """
     from ..render import load_scene, render, validate_size
 

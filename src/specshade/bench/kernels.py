@@ -155,7 +155,15 @@ def _copy_kernel():
 
 
 def machine_description() -> dict:
-    """What the numbers were measured on."""
+    """What the numbers were measured on.
+
+    Returns
+    -------
+    dict
+        ``cpu`` (the model name from ``/proc/cpuinfo`` where readable), ``logical_cores``,
+        ``python``, ``numpy``, ``platform``, and where numba is installed ``numba`` and
+        ``numba_threads``.
+    """
     cpu = platform.processor() or platform.machine()
     try:
         with open("/proc/cpuinfo", encoding="utf-8") as handle:
@@ -201,6 +209,39 @@ def kernel_benchmark(
     and ``native_matches`` (``None`` where no C compiler or OpenMP is found; the result's
     ``native`` says which compiler ran, or why none did).
     ``progress(step, done, total)`` is called after each measurement.
+
+    Parameters
+    ----------
+    methods : sequence of str, optional
+        The methods to time; ``None``: every method of :func:`specshade.method_names`.
+        ``lut`` is skipped at exponents above 256.
+    exponents : sequence of float, default (64, 256)
+        The exponents to time each method at.
+    size : int, default 2**24
+        Values per call, a positive integer.
+    repeats : int, default 7
+        Timed rounds per measurement, a positive integer; medians are reported.
+    seed : int, default 0
+        Seed of the uniform random cosines in [0, 1), float32.
+    progress : callable, optional
+        ``progress(step, done, total)``: the measurement's name, how many are done and how
+        many there are.
+
+    Returns
+    -------
+    dict
+        ``machine`` (:func:`machine_description`), ``size``, ``repeats``, ``dtype``
+        (``"float32"``), ``baselines``, ``native`` (the C compiler, its flags, and why it
+        did not run or ``None``) and ``methods``, as above; throughputs in million values
+        per second.
+
+    Raises
+    ------
+    ValueError
+        For a ``size`` or ``repeats`` that is not a positive integer, or an unknown method
+        or exponent out of its range.
+    RuntimeError
+        Where numba is not installed.
     """
     size = check_count("size", size)
     repeats = check_count("repeats", repeats)

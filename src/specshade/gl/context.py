@@ -111,6 +111,11 @@ def gl_context():
     """The process's standalone context, created on first use (not current on any thread:
     use it inside :func:`current_gl_context`).
 
+    Returns
+    -------
+    moderngl.Context
+        The one standalone context of the process, the same object on every call.
+
     Raises
     ------
     GLUnavailableError
@@ -136,6 +141,12 @@ def current_gl_context():
 
     One thread at a time holds it (a process-wide re-entrant lock); every GL call of
     specshade runs inside such a block, so the backend can be used from any thread.
+
+    Yields
+    ------
+    moderngl.Context
+        The context of :func:`gl_context`, current until the block ends; GL objects passed
+        to :func:`release_later` are released on entry.
 
     Raises
     ------
@@ -186,6 +197,11 @@ class ProgramCache:
 def gl_available() -> tuple[bool, str]:
     """``(True, renderer)`` where a context can be created, else ``(False, reason)``.
 
+    Returns
+    -------
+    tuple of (bool, str)
+        Whether OpenGL is usable here, and the renderer and OpenGL version, or why not.
+
     Examples
     --------
     >>> ok, reason = gl_available()
@@ -200,6 +216,17 @@ def gl_available() -> tuple[bool, str]:
 
 
 def gl_renderer() -> str:
-    """The driver's name for the renderer (``GL_RENDERER``), e.g. ``llvmpipe (LLVM 15...)``."""
+    """The driver's name for the renderer (``GL_RENDERER``), e.g. ``llvmpipe (LLVM 15...)``.
+
+    Returns
+    -------
+    str
+        The ``GL_RENDERER`` string.
+
+    Raises
+    ------
+    GLUnavailableError
+        Where no OpenGL context can be created.
+    """
     with current_gl_context() as context:
         return str(context.info["GL_RENDERER"])

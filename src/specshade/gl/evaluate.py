@@ -137,6 +137,10 @@ def evaluate_lobe(lobe, t, n=None, **options) -> np.ndarray:
     n
         For a method name: the exponent. For a run-time-``n`` lobe (``uniform=True``): the
         value passed to it, a scalar or an array of ``t``'s shape.
+    **options
+        For a method name: ``uniform`` and the other arguments of
+        :func:`~specshade.glsl.export_lobe`, and the method's own options; ignored with a
+        :class:`~specshade.glsl.GLSLLobe`.
 
     Returns
     -------
@@ -147,6 +151,9 @@ def evaluate_lobe(lobe, t, n=None, **options) -> np.ndarray:
     ------
     GLUnavailableError
         Where no OpenGL context can be created.
+    ValueError
+        For a run-time-``n`` lobe without ``n``, and as
+        :func:`~specshade.glsl.export_lobe` raises for a method name.
     """
     if not isinstance(lobe, GLSLLobe):
         uniform = bool(options.pop("uniform", False))
@@ -168,7 +175,33 @@ def evaluate_lobe(lobe, t, n=None, **options) -> np.ndarray:
 
 
 def evaluate_lobe_vectors(lobe: GLSLLobe, normals, halfways, n=None) -> np.ndarray:
-    """``spec_lobe_nh(N, H)`` by the driver, for ``(..., 3)`` arrays of unit vectors."""
+    """``spec_lobe_nh(N, H)`` by the driver, for ``(..., 3)`` arrays of unit vectors.
+
+    Parameters
+    ----------
+    lobe : GLSLLobe
+        A lobe exported with ``one_minus_t="cross"``.
+    normals : array_like, shape (..., 3)
+        Unit surface normals $N$; sent as float32.
+    halfways : array_like, shape (..., 3)
+        Unit half vectors $H$, of ``normals``' shape.
+    n : float or array_like, optional
+        For a run-time-``n`` lobe: the exponent, a scalar or an array of shape ``(...)``;
+        required there, ignored otherwise.
+
+    Returns
+    -------
+    numpy.ndarray
+        float32, of shape ``(...)``: the lobe at each pair.
+
+    Raises
+    ------
+    ValueError
+        For a lobe without the vector function, arrays of different or wrong shapes, or a
+        run-time-``n`` lobe without ``n``.
+    GLUnavailableError
+        Where no OpenGL context can be created.
+    """
     if lobe.vector_function is None:
         raise ValueError("the lobe was exported without one_minus_t='cross'")
     normals = np.asarray(normals, dtype=np.float32)
@@ -191,7 +224,28 @@ def evaluate_lobe_vectors(lobe: GLSLLobe, normals, halfways, n=None) -> np.ndarr
 
 def evaluate_expression(expression: str, x, declarations: str = "") -> np.ndarray:
     """A GLSL ``float`` expression of ``x`` by the driver, on every value of ``x``
-    (to measure the driver's own functions: ``acos(x)``, ``cos(x)``, ``pow(x, 64.0)``)."""
+    (to measure the driver's own functions: ``acos(x)``, ``cos(x)``, ``pow(x, 64.0)``).
+
+    Parameters
+    ----------
+    expression : str
+        A GLSL expression of type ``float`` in the variable ``float x``.
+    x : array_like
+        The values, any shape; sent as float32.
+    declarations : str, default ""
+        GLSL placed before the shader's ``main`` (functions, constants) that the expression
+        may use.
+
+    Returns
+    -------
+    numpy.ndarray
+        float32, the shape of ``x``: the expression at each value.
+
+    Raises
+    ------
+    GLUnavailableError
+        Where no OpenGL context can be created.
+    """
     values = np.asarray(x, dtype=np.float32)
     return _run(declarations, expression, {"x": values.reshape(-1, 1)}, values.size, None).reshape(
         values.shape

@@ -328,6 +328,27 @@ class GLFrame:
     :meth:`finish` waits for the driver, :meth:`read` returns the linear image. Keeping the
     set-up apart is what lets :func:`~specshade.gl.benchmark.gl_frame_benchmark` time frames
     alone. Call :meth:`release` when done.
+
+    Parameters
+    ----------
+    context : moderngl.Context
+        The context of :func:`~specshade.gl.context.gl_context` the frame lives in.
+    scene : Scene
+        The scene, validated.
+    camera : Camera
+        The camera, given or framed.
+    lights : tuple of Light
+        The lights, given or the default rig.
+    draws : list
+        One draw per mesh and exponent: its vertex array, program and uniforms.
+    size : tuple of (int, int)
+        ``(width, height)`` of the framebuffer in pixels.
+    background : tuple of 3 floats
+        Linear RGB of pixels that no triangle covers.
+    near_far : tuple of (float, float)
+        The depth range of the projection, eye coordinates.
+    info : dict
+        The render record that :func:`render` reports (method, options, timings, ...).
     """
 
     def __init__(self, context, scene, camera, lights, draws, size, background, near_far, info):
@@ -470,6 +491,29 @@ def prepare_frame(
     Every argument is checked, and every lobe exported, before the GL context is touched:
     a bad method, option, exponent, size, shading, cosine or scene raises ``ValueError``
     without a shader being compiled.
+
+    Parameters
+    ----------
+    scene, method, n, size, shading, cosine, normalize, camera, lights
+        As for :func:`specshade.render.render`.
+    one_minus_t, arccos
+        How the lobe is exported, as for :func:`render`.
+    **options
+        The lobe method's own options.
+
+    Returns
+    -------
+    GLFrame
+        The frame, ready to draw; its ``info`` holds the render record, with the seconds
+        spent validating (``"prepare"``) and setting up GL objects (``"set_up"``).
+
+    Raises
+    ------
+    ValueError
+        For every bad argument (more than the renderer's light limit included), before any
+        shader is compiled.
+    GLUnavailableError
+        Where no OpenGL context can be created.
     """
     started = time.perf_counter()
     frame = resolve_frame(scene, size, shading, cosine, camera, lights)
