@@ -66,7 +66,8 @@ def frame_benchmark(
     Raises
     ------
     ValueError
-        For a bad ``size`` or a ``repeats`` that is not a positive integer.
+        For a bad ``size`` or a ``repeats`` that is not a positive integer; a method or
+        ``n`` that :func:`specshade.render.render` refuses raises when its case is timed.
     """
     from ..render import load_scene, render, validate_size
 

@@ -238,8 +238,8 @@ def kernel_benchmark(
     Raises
     ------
     ValueError
-        For a ``size`` or ``repeats`` that is not a positive integer, or an unknown method
-        or exponent out of its range.
+        For a ``size`` or ``repeats`` that is not a positive integer, or a method that is
+        unknown or refuses the first exponent (checked before anything is timed).
     RuntimeError
         Where numba is not installed.
     """

@@ -340,7 +340,8 @@ class GLFrame:
     lights : tuple of Light
         The lights, given or the default rig.
     draws : list
-        One draw per mesh and exponent: its vertex array, program and uniforms.
+        One draw per material: its program (the lobe of its exponent), vertex array, range
+        of vertices and uniforms.
     size : tuple of (int, int)
         ``(width, height)`` of the framebuffer in pixels.
     background : tuple of 3 floats

@@ -162,7 +162,8 @@ def glsl_float(value) -> str:
     Returns
     -------
     str
-        The shortest-enough decimal with a ``.`` or exponent, so GLSL reads it as a float.
+        A decimal that reads back as the same float32, with a ``.`` or an exponent so that
+        GLSL reads it as a float.
 
     Raises
     ------

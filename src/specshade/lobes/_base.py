@@ -60,7 +60,7 @@ class Prepared:
         ``formula(t, *args)``: the lobe on a clamped cosine ``t`` in [0, 1].
     args : tuple
         The formula's per-``n`` constants after ``t``; frozen on construction (lists become
-        tuples, arrays read-only copies).
+        tuples, writable arrays read-only copies).
     params : mapping
         The public view of the parameters, by name; frozen on construction into a read-only
         mapping.

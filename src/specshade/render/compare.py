@@ -53,7 +53,7 @@ def image_metrics(reference: np.ndarray, image: np.ndarray) -> dict:
     -------
     dict
         ``max_abs_error`` and ``mean_abs_error`` over all channels, ``psnr`` in dB (``None``
-        for identical images), ``ssim`` (7 x 7 window, per channel) and
+        for identical images), ``ssim`` (7 x 7 window, averaged over the channels) and
         ``share_off_by_more_than_1_255``: the share of pixels whose largest channel
         difference exceeds 1/255.
 
