@@ -30,44 +30,35 @@ def frame_benchmark(
 ) -> dict:
     """Frame time and Mpixel/s of the software renderer, and of OpenGL where it runs.
 
-    Returns ``{"size", "n", "repeats", "records", "skipped", "gl"}``; a record has
-    ``scene``, ``method``, ``backend`` (``"software"`` or ``"gl"``), ``median``/``low``/
-    ``high`` seconds, ``mpixels_per_s`` and, for methods other than ``exact``,
-    ``speedup_vs_exact`` (exact's median over this one's, same backend). GL frames include
-    reading the image back, as the software renderer's end with the image in memory; their
-    ``draw_median`` ends at ``glFinish`` instead. Software records gain
-    ``software_vs_gl``: the software frame time over the GL one (below 1: faster than the
-    driver). ``gl`` says which driver ran, or why none did. Scenes that cannot be loaded here
-    (a shared mesh whose folder is absent, a missing file) are listed in ``skipped`` with the
-    reason.
-
     Parameters
     ----------
-    scenes : sequence of str, default ("teapot", "knot")
-        Scene names or mesh paths, as :func:`specshade.render.load_scene` takes them.
-    methods : sequence of str, default ("exact", "pow2-schlick")
-        The lobe methods to time.
-    size : pair of int, default (1920, 1080)
-        ``(width, height)`` of each frame in pixels.
-    n : float, default 64.0
-        The specular exponent of every material.
-    repeats : int, default 5
-        Frames timed per case, a positive integer.
-    gl : bool, default True
-        Also time the OpenGL renderer where a context can be created.
-    progress : callable, optional
-        ``progress(step, done, total)``, called after each scene and method.
+    scenes, methods : sequence of str
+        Scene names or mesh paths (as :func:`specshade.render.load_scene` takes them), and
+        the lobe methods to time in each.
+    size, n : pair of int, float
+        ``(width, height)`` of each frame in pixels; the exponent of every material.
+    repeats, gl, progress : int, bool, callable or None
+        Frames timed per case (positive); whether to time OpenGL too, where a context can
+        be created; ``progress(step, done, total)``, called after each scene and method.
 
     Returns
     -------
     dict
-        ``size``, ``n``, ``repeats``, ``records``, ``skipped`` and ``gl``, as above.
+        ``{"size", "n", "repeats", "records", "skipped", "gl"}``; a record has ``scene``,
+        ``method``, ``backend`` (``"software"`` or ``"gl"``), ``median``/``low``/``high``
+        seconds, ``mpixels_per_s`` and, for methods other than ``exact``,
+        ``speedup_vs_exact`` (exact's median over this one's, same backend). GL frames
+        include reading the image back, as the software renderer's end with the image in
+        memory; their ``draw_median`` ends at ``glFinish`` instead. Software records gain
+        ``software_vs_gl``: the software frame time over the GL one (below 1: faster than
+        the driver). ``gl`` says which driver ran, or why none did. Scenes that cannot be
+        loaded here (a shared mesh whose folder is absent, a missing file) are listed in
+        ``skipped`` with the reason.
 
     Raises
     ------
     ValueError
-        For a bad ``size`` or a ``repeats`` that is not a positive integer; a method or
-        ``n`` that :func:`specshade.render.render` refuses raises when its case is timed.
+        For a bad ``size`` or ``repeats``; for a bad method or ``n`` once its case is timed.
     """
     from ..render import load_scene, render, validate_size
 

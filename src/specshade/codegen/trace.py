@@ -467,15 +467,12 @@ def trace(
     prepared
         A :class:`specshade.lobes.Prepared`, as :func:`specshade.lobes.prepare` returns it.
     method, n, params, formula
-        Recorded on the graph for the emitted code's comments: the method's name, its
-        exponent (``None`` for none), its parameters (``None``: ``prepared.params``) and its
-        formula text.
+        Recorded on the graph for the emitted code's comments.
 
     Returns
     -------
     Graph
-        The graph from the input ``t`` through the clamp and the formula to the output:
-        the result clipped to [0, 1], and 0 where ``t`` is negative or NaN.
+        From ``t`` through the clamp and the formula to the output, 0 where ``t`` is not >= 0.
 
     Raises
     ------
@@ -528,29 +525,13 @@ def trace_method(method: str, n, **options) -> Graph:
 
     Parameters
     ----------
-    method : str
-        A method name, in any spelling that :func:`specshade.canonical_name` accepts.
-    n : float
-        Specular exponent, within the method's range.
-    **options
-        The method's own options, as for :func:`specshade.specular`.
+    method, n, **options
+        As for :func:`specshade.specular`.
 
     Returns
     -------
     Graph
-        The graph, with the method's canonical name, ``n``, parameters and formula recorded.
-
-    Raises
-    ------
-    ValueError
-        For an unknown method or option, an invalid option value or an ``n`` out of range.
-    TraceError
-        Where the formula uses something a graph of float32 operations cannot hold.
-
-    Examples
-    --------
-    >>> trace_method("schlick", 8).count("divide")
-    1
+        With the method's canonical name, ``n``, parameters and formula recorded.
     """
     from ..lobes import get_method, prepare
 
@@ -570,16 +551,13 @@ def trace_runtime(method: str, **options) -> Graph:
 
     Parameters
     ----------
-    method : str
-        A method name, in any spelling that :func:`specshade.canonical_name` accepts.
-    **options
-        The method's own options; none may depend on ``n``.
+    method, **options
+        As for :func:`specshade.specular`; no option may depend on ``n``.
 
     Returns
     -------
     Graph
-        The graph with inputs ``t`` and ``n``, ``n=None`` recorded, and the run-time form's
-        parameters and notes.
+        With the inputs ``t`` and ``n``, and the run-time form's parameters and notes.
 
     Raises
     ------
@@ -626,31 +604,13 @@ def method_graph(method: str, n=None, *, uniform: bool = False, **options) -> Gr
 
     Parameters
     ----------
-    method : str
-        A method name, in any spelling that :func:`specshade.canonical_name` accepts.
-    n : float, optional
-        Specular exponent, within the method's range; required unless ``uniform=True``,
-        and then it must be ``None``.
-    uniform : bool, default False
-        Take the exponent at run time (an input ``n`` of the graph).
-    **options
-        The method's own options, as for :func:`specshade.specular`.
+    method, n, uniform, **options
+        As for :func:`specshade.shader_source`; ``ValueError`` where they do not agree.
 
     Returns
     -------
     Graph
-        The graph of :func:`trace_method` or of :func:`trace_runtime`.
-
-    Raises
-    ------
-    ValueError
-        Where ``uniform`` is not a bool, ``n`` is missing (or given with ``uniform=True``),
-        and as :func:`trace_method` and :func:`trace_runtime` raise.
-
-    Examples
-    --------
-    >>> method_graph("schlick", uniform=True).n is None
-    True
+        The graph of :func:`trace_method` or :func:`trace_runtime`.
     """
     if not isinstance(uniform, bool):
         raise ValueError(f"uniform = {uniform!r} must be True or False")

@@ -377,10 +377,8 @@ def prepare_frame(
 
     Parameters
     ----------
-    scene, method, n, size, shading, cosine, normalize, camera, lights
-        As for :func:`specshade.render.render`.
-    one_minus_t, arccos
-        How the lobe is exported, as for :func:`render`.
+    scene, method, n, size, shading, cosine, normalize, camera, lights, one_minus_t, arccos
+        As for :func:`render`.
     **options
         The lobe method's own options.
 
@@ -392,11 +390,8 @@ def prepare_frame(
 
     Raises
     ------
-    ValueError
-        For every bad argument (more than the renderer's light limit included), before any
-        shader is compiled.
     GLUnavailableError
-        Where no OpenGL context can be created.
+        Where no OpenGL context can be created (after every check above).
     """
     started = time.perf_counter()
     frame = resolve_frame(scene, size, shading, cosine, camera, lights)

@@ -71,6 +71,12 @@ a branch that a select discards may overflow, as on the hardware), is refused wi
 
 Versions: ``version="330"`` (the default, the GL renderer's), ``"300 es"``, ``"100"``
 (no tables: ES 1.00 cannot read them) and ``"450"``, as :mod:`specshade.codegen.emit`.
+
+Examples
+--------
+>>> lobe = export_lobe("lut", 64, samples=256)
+>>> lobe.textures["spec_lobe_table"].shape, lobe.vector_function
+((1, 256), None)
 """
 
 from __future__ import annotations
@@ -327,52 +333,17 @@ def export_lobe(
     version: str = "330",
     **options,
 ) -> GLSLLobe:
-    r"""Export ``method`` as GLSL; see :func:`glsl_function` for the arguments.
+    """Export ``method`` as GLSL; see :func:`glsl_function` for the arguments.
 
     Parameters
     ----------
-    method : str
-        A name from :func:`specshade.method_names` (any spelling it accepts).
-    n : float, optional
-        The exponent, baked in, within the method's range; ``None`` with ``uniform=True``.
-    uniform : bool, default False
-        Take ``n`` as a run-time argument: ``float spec_lobe(float t, float n)``.
-    precision : {None, "highp", "mediump"}, default None
-        The precision qualifier of every float; ``"mediump"`` is refused where fp16 cannot
-        hold the lobe's values.
-    one_minus_t : {"direct", "cross"}, default "direct"
-        ``"cross"`` also prints ``float spec_lobe_nh(vec3 N, vec3 H)``, which takes
-        $1 - N\cdot H$ from the cross product (module notes).
-    arccos : {"polynomial", "builtin"}, default "polynomial"
-        Cephes' float32 polynomial for each $\arccos$, or GLSL's ``acos``.
-    lut_storage : {"texture", "array"}, default "texture"
-        Where a table lives: a ``sampler2D`` (see :attr:`GLSLLobe.textures`) or a
-        ``const float[]`` in the code (at most :data:`MAX_BAKED_SAMPLES` entries).
-    name : str, default "spec_lobe"
-        The function's name, a GLSL identifier without a ``gl_`` prefix or ``__``; the
-        sampler and the vector variant are named after it.
-    version : str, default "330"
-        The GLSL version the code is written for: ``"330"``, ``"300 es"``, ``"100"`` or
-        ``"450"``.
-    **options
-        The method's own options, as for :func:`specshade.specular`.
+    method, n, uniform, precision, one_minus_t, arccos, lut_storage, name, version, **options
+        As for :func:`glsl_function`, whose ``**options`` lists the exporter's choices.
 
     Returns
     -------
     GLSLLobe
         The code, the function names and what must be bound (textures) to run it.
-
-    Raises
-    ------
-    ValueError
-        For an unknown method or option, an invalid ``n``, option or exporter choice, a
-        baked table too large, or a lobe that mediump cannot hold.
-
-    Examples
-    --------
-    >>> lobe = export_lobe("lut", 64, samples=256)
-    >>> lobe.textures["spec_lobe_table"].shape, lobe.vector_function
-    ((1, 256), None)
     """
     record = get_method(method)
     method = canonical_name(method)

@@ -90,11 +90,6 @@ class Light:
     ValueError
         For an unknown ``kind``, a ``vector`` that is not 3 finite numbers (or is zero for a
         directional light), or a negative or non-finite colour or intensity.
-
-    Examples
-    --------
-    >>> Light.directional((0.0, 0.0, 2.0)).vector
-    (0.0, 0.0, 1.0)
     """
 
     kind: str
