@@ -16,8 +16,9 @@ Examples
 from __future__ import annotations
 
 from .emit import DEFAULT_VERSIONS, LANGUAGES, VERSIONS, emit, language_for
+from .graphs import method_graph, trace_method, trace_runtime
 from .rewrite import fuse_multiply_add, rewrite
-from .trace import Graph, TraceError, method_graph, trace, trace_method, trace_runtime
+from .trace import Graph, TraceError, trace
 
 __all__ = [
     "DEFAULT_VERSIONS",

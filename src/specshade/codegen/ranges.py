@@ -236,7 +236,7 @@ def bounds(graph: Graph) -> dict:
 
     Examples
     --------
-    >>> from specshade.codegen.trace import trace_method
+    >>> from specshade.codegen.graphs import trace_method
     >>> graph = trace_method("exact", 64)
     >>> found = bounds(graph)
     >>> str(found[graph.clamped]), found[graph.output].nan

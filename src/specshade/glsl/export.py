@@ -89,8 +89,9 @@ import numpy as np
 from .._validation import validate_choice
 from ..codegen.emit import float32_literal, header_lines, language_for, texture_width, writer
 from ..codegen.evaluate import evaluate
+from ..codegen.graphs import method_graph
 from ..codegen.rewrite import rewrite
-from ..codegen.trace import Graph, Node, method_graph, trace
+from ..codegen.trace import Graph, Node, trace
 from ..lobes import Prepared, canonical_name, get_method
 from ..lobes._forms import arccos_cephes
 from ..lobes.pow2_schlick import RUNTIME_SQUARINGS
