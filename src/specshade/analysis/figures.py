@@ -249,7 +249,7 @@ def figure_squarings_policy(target_error: float = DEFAULT_TARGET_ERROR, max_squa
         a = [
             prepare(
                 "pow2-schlick", int(n), target_error=target, max_squarings=max_squarings
-            ).params["a"]
+            ).params["power"]
             for n in PAPER_N
         ]
         ax.step(PAPER_N, a, where="mid", label=label)
