@@ -30,16 +30,35 @@ def frame_benchmark(
 ) -> dict:
     """Frame time and Mpixel/s of the software renderer, and of OpenGL where it runs.
 
-    Returns ``{"size", "n", "repeats", "records", "skipped", "gl"}``; a record has
-    ``scene``, ``method``, ``backend`` (``"software"`` or ``"gl"``), ``median``/``low``/
-    ``high`` seconds, ``mpixels_per_s`` and, for methods other than ``exact``,
-    ``speedup_vs_exact`` (exact's median over this one's, same backend). GL frames include
-    reading the image back, as the software renderer's end with the image in memory; their
-    ``draw_median`` ends at ``glFinish`` instead. Software records gain
-    ``software_vs_gl``: the software frame time over the GL one (below 1: faster than the
-    driver). ``gl`` says which driver ran, or why none did. Scenes that cannot be loaded here
-    (a shared mesh whose folder is absent, a missing file) are listed in ``skipped`` with the
-    reason.
+    Parameters
+    ----------
+    scenes, methods : sequence of str
+        Scene names or mesh paths (as :func:`specshade.render.load_scene` takes them), and
+        the lobe methods to time in each.
+    size, n : pair of int, float
+        ``(width, height)`` of each frame in pixels; the exponent of every material.
+    repeats, gl, progress : int, bool, callable or None
+        Frames timed per case (positive); whether to time OpenGL too, where a context can
+        be created; ``progress(step, done, total)``, called after each scene and method.
+
+    Returns
+    -------
+    dict
+        ``{"size", "n", "repeats", "records", "skipped", "gl"}``; a record has ``scene``,
+        ``method``, ``backend`` (``"software"`` or ``"gl"``), ``median``/``low``/``high``
+        seconds, ``mpixels_per_s`` and, for methods other than ``exact``,
+        ``speedup_vs_exact`` (exact's median over this one's, same backend). GL frames
+        include reading the image back, as the software renderer's end with the image in
+        memory; their ``draw_median`` ends at ``glFinish`` instead. Software records gain
+        ``software_vs_gl``: the software frame time over the GL one (below 1: faster than
+        the driver). ``gl`` says which driver ran, or why none did. Scenes that cannot be
+        loaded here (a shared mesh whose folder is absent, a missing file) are listed in
+        ``skipped`` with the reason.
+
+    Raises
+    ------
+    ValueError
+        For a bad ``size`` or ``repeats``; for a bad method or ``n`` once its case is timed.
     """
     from ..render import load_scene, render, validate_size
 

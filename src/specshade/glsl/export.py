@@ -71,6 +71,12 @@ a branch that a select discards may overflow, as on the hardware), is refused wi
 
 Versions: ``version="330"`` (the default, the GL renderer's), ``"300 es"``, ``"100"``
 (no tables: ES 1.00 cannot read them) and ``"450"``, as :mod:`specshade.codegen.emit`.
+
+Examples
+--------
+>>> lobe = export_lobe("lut", 64, samples=256)
+>>> lobe.textures["spec_lobe_table"].shape, lobe.vector_function
+((1, 256), None)
 """
 
 from __future__ import annotations
@@ -83,8 +89,9 @@ import numpy as np
 from .._validation import validate_choice
 from ..codegen.emit import float32_literal, header_lines, language_for, texture_width, writer
 from ..codegen.evaluate import evaluate
+from ..codegen.graphs import method_graph
 from ..codegen.rewrite import rewrite
-from ..codegen.trace import Graph, Node, method_graph, trace
+from ..codegen.trace import Graph, Node, trace
 from ..lobes import Prepared, canonical_name, get_method
 from ..lobes._forms import arccos_cephes
 from ..lobes.pow2_schlick import RUNTIME_SQUARINGS
@@ -153,6 +160,22 @@ class GLSLLobe:
 def glsl_float(value) -> str:
     """``value`` rounded to float32, as a GLSL float literal that reads back exactly (the one
     literal writer, :func:`specshade.codegen.emit.float32_literal`).
+
+    Parameters
+    ----------
+    value : float
+        A real number (or anything ``float()`` accepts) whose float32 rounding is finite.
+
+    Returns
+    -------
+    str
+        A decimal that reads back as the same float32, with a ``.`` or an exponent so that
+        GLSL reads it as a float.
+
+    Raises
+    ------
+    ValueError
+        Where ``value`` is not a number or rounds to an infinite or NaN float32.
 
     Examples
     --------
@@ -313,16 +336,15 @@ def export_lobe(
 ) -> GLSLLobe:
     """Export ``method`` as GLSL; see :func:`glsl_function` for the arguments.
 
+    Parameters
+    ----------
+    method, n, uniform, precision, one_minus_t, arccos, lut_storage, name, version, **options
+        As for :func:`glsl_function`, whose ``**options`` lists the exporter's choices.
+
     Returns
     -------
     GLSLLobe
         The code, the function names and what must be bound (textures) to run it.
-
-    Examples
-    --------
-    >>> lobe = export_lobe("lut", 64, samples=256)
-    >>> lobe.textures["spec_lobe_table"].shape, lobe.vector_function
-    ((1, 256), None)
     """
     record = get_method(method)
     method = canonical_name(method)
@@ -464,6 +486,23 @@ def glsl_arccos(mode: str = "polynomial", name: str = "spec_arccos") -> str:
     """``float name(float t)``: $\\arccos t$ for $t \\in [0, 1]$ (clamped there) exactly as
     the angle methods compute it (``mode`` as their ``arccos`` option), to measure it in a
     driver.
+
+    Parameters
+    ----------
+    mode : {"polynomial", "builtin"}, default "polynomial"
+        Cephes' float32 polynomial, or GLSL's ``acos``.
+    name : str, default "spec_arccos"
+        The function's name, a GLSL identifier.
+
+    Returns
+    -------
+    str
+        The GLSL function, ending in a newline.
+
+    Raises
+    ------
+    ValueError
+        For an unknown ``mode`` or a ``name`` that is not an identifier.
 
     Examples
     --------
