@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import base64
 import math
-import os
 import shutil
 import subprocess
 from pathlib import Path
@@ -20,13 +19,20 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from chromium import (
+    REPOSITORY,
+    Page,
+    explorer_frame,
+    frame_pixels,
+    launch,
+    missing,
+    open_explorer,
+    share_within,
+)
 from specshade.analysis.explorer import EXPLORER_N, write_explorer
 from specshade.analysis.metrics import measure
 from specshade.render import render
 from specshade.render.scene import Material, load_scene
-
-from chromium import (REPOSITORY, Page, explorer_frame, frame_pixels, launch, missing,
-                      open_explorer, share_within)
 
 TEAPOT_SIZE = (480, 360)  # the explorer's teapot frame: the report's comparison size
 AGREEMENT_STEPS = 2
@@ -79,19 +85,23 @@ def highlight_difference(a: np.ndarray, b: np.ndarray) -> float:
 # --------------------------------------------------------------------------- the explorer
 
 
-@pytest.mark.parametrize("method, n, scene, extra", [
-    ("pow2-schlick", 64, "teapot", ""),
-    ("schlick", 8, "spheres", ""),
-    ("lut", 100, "teapot", ""),
-    ("chebyshev", 300, "plot", "&degree=8"),
-    ("kuijk-blake", 1024, "teapot", "&view=error&scale=16"),
-    ("pow2-linear", 2, "spheres", "&squarings=1"),
-    ("taylor", 32, "plot", "&terms=4"),
-    ("pow2-poly", 37.5, "teapot", "&degree=4"),
-    ("spherical-gaussian", 16, "spheres", ""),
-])
+@pytest.mark.parametrize(
+    "method, n, scene, extra",
+    [
+        ("pow2-schlick", 64, "teapot", ""),
+        ("schlick", 8, "spheres", ""),
+        ("lut", 100, "teapot", ""),
+        ("chebyshev", 300, "plot", "&degree=8"),
+        ("kuijk-blake", 1024, "teapot", "&view=error&scale=16"),
+        ("pow2-linear", 2, "spheres", "&squarings=1"),
+        ("taylor", 32, "plot", "&terms=4"),
+        ("pow2-poly", 37.5, "teapot", "&degree=4"),
+        ("spherical-gaussian", 16, "spheres", ""),
+    ],
+)
 def test_the_explorer_loads_from_disk_and_draws_without_errors(
-        page, explorer, method, n, scene, extra, tmp_path):
+    page, explorer, method, n, scene, extra, tmp_path
+):
     query = f"?method={method}&n={n}&scene={scene}{extra}"
     state = open_explorer(page, explorer, query)
     assert page.errors == [], page.errors
@@ -126,8 +136,7 @@ def test_the_exact_teapot_matches_the_software_renderer(page, explorer):
 
 
 @pytest.mark.parametrize("method, n", [("pow2-schlick", 64), ("lut", 64), ("schlick", 16)])
-def test_a_method_teapot_matches_the_software_renderer_with_that_method(
-        page, explorer, method, n):
+def test_a_method_teapot_matches_the_software_renderer_with_that_method(page, explorer, method, n):
     open_explorer(page, explorer, f"?method={method}&n={n}&scene=teapot")
     options = {"squarings": 3} if method == "pow2-schlick" else {}
     reference = software_teapot(method, n, **options)
@@ -142,8 +151,10 @@ def test_methods_with_different_errors_show_measurably_different_highlights(page
     schlick = highlight_difference(frames["schlick"], frames["exact"])
     pow2 = highlight_difference(frames["pow2-schlick"], frames["exact"])
     # The library's errors at n = 64 order them the same way.
-    assert measure("schlick", 64)["max_rel_error"] > 10 * measure(
-        "pow2-schlick", 64, squarings=3)["max_rel_error"]
+    assert (
+        measure("schlick", 64)["max_rel_error"]
+        > 10 * measure("pow2-schlick", 64, squarings=3)["max_rel_error"]
+    )
     assert schlick > 4 * pow2
     changed = np.abs(frames["schlick"].astype(int) - frames["exact"].astype(int)).max(axis=2)
     assert np.count_nonzero(changed > 8) > 500  # a visibly different highlight
@@ -170,11 +181,21 @@ def test_the_error_heat_map_is_black_for_exact_and_lit_where_schlick_errs(page, 
     assert "16/255" in page.page.locator("#legend").text_content()
 
 
-@pytest.mark.parametrize("method, n", [("schlick", 16), ("exact", 200), ("lyon", 64),
-                                       ("pow2-schlick", 64), ("lut", 64), ("pow2-poly", 64),
-                                       ("spherical-gaussian", 200)])
+@pytest.mark.parametrize(
+    "method, n",
+    [
+        ("schlick", 16),
+        ("exact", 200),
+        ("lyon", 64),
+        ("pow2-schlick", 64),
+        ("lut", 64),
+        ("pow2-poly", 64),
+        ("spherical-gaussian", 200),
+    ],
+)
 def test_the_shader_error_measured_in_the_browser_agrees_with_the_library(
-        page, explorer, method, n):
+    page, explorer, method, n
+):
     """The page evaluates the exported shader on the GPU; the library measures its formula
     in float64 on a finer grid. Where the shader's constants are the library's (closed
     forms; the pow2 fits of the run-time n, within their stated fit error), they agree."""
@@ -213,8 +234,9 @@ def test_every_method_and_option_value_compiles_and_measures_as_the_library(page
             library = measure(name, n, **({option: value} if option else {}))["max_rel_error"]
             allowed = 5e-3 if name == "power-angle" else 0.1 * library + 1e-4
             assert abs(shader - library) <= allowed, (name, option, value, n, shader, library)
-    assert checked == sum(len(VARIANT_OPTIONS.get(m, (None, (None,)))[1])
-                          for m in runtime_method_names())
+    assert checked == sum(
+        len(VARIANT_OPTIONS.get(m, (None, (None,)))[1]) for m in runtime_method_names()
+    )
     assert page.errors == [] and page.warnings == []
 
 
@@ -231,13 +253,16 @@ def test_the_readouts_show_the_library_record_at_the_nearest_measured_n(page, ex
     assert f"{100 * expected['max_rel_error']:.3g} %" in text
 
 
-@pytest.mark.parametrize("query, fragment", [
-    ("?method=nope", "valid methods are: exact, taylor"),
-    ("?method=lut&n=600", "outside [1, 256]"),
-    ("?scene=moon", "valid scenes are: teapot, spheres, plot"),
-    ("?method=pow2-schlick&squarings=9", "squarings = '9' must be one of 0, 1, 2, 3, 4, 5"),
-    ("?view=sideways", "valid views are: approximation, exact, error"),
-])
+@pytest.mark.parametrize(
+    "query, fragment",
+    [
+        ("?method=nope", "valid methods are: exact, taylor"),
+        ("?method=lut&n=600", "outside [1, 256]"),
+        ("?scene=moon", "valid scenes are: teapot, spheres, plot"),
+        ("?method=pow2-schlick&squarings=9", "squarings = '9' must be one of 0, 1, 2, 3, 4, 5"),
+        ("?view=sideways", "valid views are: approximation, exact, error"),
+    ],
+)
 def test_bad_url_values_name_the_valid_choices_and_fall_back(page, explorer, query, fragment):
     state = open_explorer(page, explorer, query)
     message = page.page.locator("#message")
@@ -289,8 +314,13 @@ def test_the_spheres_frame_matches_the_software_renderer(page, explorer):
     state = open_explorer(page, explorer, "?method=pow2-schlick&n=64&scene=spheres")
     image = explorer_frame(page)
     # The software renderer's frame without the labels (the page draws them as text).
-    result = render("spheres", "pow2-schlick", None, size=(image.shape[1], image.shape[0]),
-                    squarings=state["option"])
+    result = render(
+        "spheres",
+        "pow2-schlick",
+        None,
+        size=(image.shape[1], image.shape[0]),
+        squarings=state["option"],
+    )
     assert share_within(image, to_srgb8(result.linear), AGREEMENT_STEPS) >= AGREEMENT_SHARE
 
 
@@ -305,8 +335,13 @@ def three_build() -> Path:
         npm = shutil.which("npm")
         if npm is None:
             missing("npm is not installed: the three.js test needs three from npm")
-        subprocess.run([npm, "install", "--no-audit", "--no-fund", "--no-package-lock"],
-                       cwd=REPOSITORY, check=True, capture_output=True, timeout=300)
+        subprocess.run(
+            [npm, "install", "--no-audit", "--no-fund", "--no-package-lock"],
+            cwd=REPOSITORY,
+            check=True,
+            capture_output=True,
+            timeout=300,
+        )
     return build
 
 
@@ -318,24 +353,35 @@ def three_spec(n: float, k_s: float) -> tuple[dict, object]:
 
     scene = load_scene("teapot")
     default = Material()
-    scene = scene.with_material(Material(diffuse=default.diffuse, specular=(1, 1, 1),
-                                         k_s=k_s))
+    scene = scene.with_material(Material(diffuse=default.diffuse, specular=(1, 1, 1), k_s=k_s))
     frame = resolve_frame(scene, TEAPOT_SIZE, "phong", "half-vector")
     geometry = scene_geometry(frame.scene)
     near, far = depth_range(frame.camera, frame.scene.bounds)
     camera = frame.camera
     spec = {
-        "width": frame.width, "height": frame.height, "n": n,
+        "width": frame.width,
+        "height": frame.height,
+        "n": n,
         "positions": base64.b64encode(geometry.positions.astype("<f4").tobytes()).decode(),
         "normals": base64.b64encode(geometry.normals.astype("<f4").tobytes()).decode(),
         "triangles": base64.b64encode(geometry.triangles.astype("<u4").tobytes()).decode(),
-        "diffuse": list(default.diffuse), "ambient": list(frame.scene.ambient),
+        "diffuse": list(default.diffuse),
+        "ambient": list(frame.scene.ambient),
         "background": list(frame.scene.background),
-        "lights": [{"kind": light.kind, "vector": list(light.vector),
-                    "strength": list(np.multiply(light.color, light.intensity))}
-                   for light in frame.lights],
-        "eye": list(camera.eye), "target": list(camera.target), "up": list(camera.up),
-        "field_of_view": camera.field_of_view, "near": near, "far": far,
+        "lights": [
+            {
+                "kind": light.kind,
+                "vector": list(light.vector),
+                "strength": list(np.multiply(light.color, light.intensity)),
+            }
+            for light in frame.lights
+        ],
+        "eye": list(camera.eye),
+        "target": list(camera.target),
+        "up": list(camera.up),
+        "field_of_view": camera.field_of_view,
+        "near": near,
+        "far": far,
     }
     return spec, frame
 
@@ -355,12 +401,13 @@ def three_page(browser, three_build, tmp_path_factory):
         if path == "/":
             return route.fulfill(body=harness, content_type="text/html")
         if path.startswith("/three/"):
-            file = three_build / path[len("/three/"):]
+            file = three_build / path[len("/three/") :]
             if file.is_file():
-                return route.fulfill(body=file.read_text(encoding="utf-8"),
-                                     content_type="text/javascript")
+                return route.fulfill(
+                    body=file.read_text(encoding="utf-8"), content_type="text/javascript"
+                )
         if path.startswith("/lobe/"):
-            name = path[len("/lobe/"):].removesuffix(".js")
+            name = path[len("/lobe/") :].removesuffix(".js")
             method, _, n = name.rpartition("-")
             if name not in modules:
                 modules[name] = three_patch(method, float(n))
@@ -375,8 +422,7 @@ def three_page(browser, three_build, tmp_path_factory):
 
 
 def three_frame(three_page, spec: dict, module: str | None) -> dict:
-    return three_page.page.evaluate("([spec, module]) => drawFrame(spec, module)",
-                                    [spec, module])
+    return three_page.page.evaluate("([spec, module]) => drawFrame(spec, module)", [spec, module])
 
 
 @pytest.mark.parametrize("method", ["exact", "pow2-schlick"])
@@ -428,5 +474,5 @@ def test_the_three_chunk_still_holds_the_call_the_patch_replaces(three_build):
     if "D_BlinnPhong" not in source:
         source = (three_build / "three.core.js").read_text(encoding="utf-8")
     pattern = re.compile(THREE_POW_PATTERN.strip("/g").replace("\\\\", "\\"))
-    chunk = source[source.index("float D_BlinnPhong"):][:400]
+    chunk = source[source.index("float D_BlinnPhong") :][:400]
     assert len(pattern.findall(chunk)) == 1

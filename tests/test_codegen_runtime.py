@@ -19,33 +19,68 @@ from specshade.codegen import LANGUAGES, VERSIONS, trace_runtime
 from specshade.codegen.evaluate import envelope, evaluate, ulp_envelope
 from specshade.codegen.trace import TRANSCENDENTAL
 from specshade.lobes import LobeMethod, Prepared, RuntimeForm
-
 from test_codegen import (
+    _GLSL_SHADER,
     C_FLAGS,
     C_LIBRARY_ULPS,
     METAL_STAND_INS,
     WGSL_ROUNDING_SLACK,
-    _GLSL_SHADER,
     _agreement,
     _has,
     _renamed,
     _run,
-    _wgsl_envelope,
     cosines,
     toy_formula,
-    wgpu_device,  # noqa: F401 - a fixture
+    wgpu_device,  # noqa: F401, F811 - a fixture
 )
 
 # Small tables keep the constant arrays that C, HLSL and GLSL 'array' storage bake in short.
 RUNTIME_OPTIONS = {"lut": {"samples": 16}}
-RUNTIME_CASES = [(method, RUNTIME_OPTIONS.get(method, {})) for method in specshade.method_names()
-                 if specshade.get_method(method).runtime is not None]
+RUNTIME_CASES = [
+    (method, RUNTIME_OPTIONS.get(method, {}))
+    for method in specshade.method_names()
+    if specshade.get_method(method).runtime is not None
+]
 # The methods that must have a run-time form (the shader exports promise it for these).
-WITH_RUNTIME = {"exact", "taylor", "chebyshev", "lyon", "power-angle", "lut", "schlick",
-                "kuijk-blake", "scaled-schlick", "pow2-schlick", "pow2-linear", "pow2-poly",
-                "spherical-gaussian"}
-EXPONENTS = np.array([1.0, 1.5, 2.0, 3.0, 7.5, 16.0, 63.0, 64.0, 100.25, 255.5, 256.0, 512.0,
-                      1000.0, 1024.0, 0.5, 2000.0, np.nan, -3.0, np.inf], dtype=np.float32)
+WITH_RUNTIME = {
+    "exact",
+    "taylor",
+    "chebyshev",
+    "lyon",
+    "power-angle",
+    "lut",
+    "schlick",
+    "kuijk-blake",
+    "scaled-schlick",
+    "pow2-schlick",
+    "pow2-linear",
+    "pow2-poly",
+    "spherical-gaussian",
+}
+EXPONENTS = np.array(
+    [
+        1.0,
+        1.5,
+        2.0,
+        3.0,
+        7.5,
+        16.0,
+        63.0,
+        64.0,
+        100.25,
+        255.5,
+        256.0,
+        512.0,
+        1000.0,
+        1024.0,
+        0.5,
+        2000.0,
+        np.nan,
+        -3.0,
+        np.inf,
+    ],
+    dtype=np.float32,
+)
 T = cosines(1 << 13, seed=3)
 T_GRID, N_GRID = (a.ravel() for a in np.meshgrid(T, EXPONENTS))
 
@@ -85,8 +120,15 @@ def test_runtime_graph_replays_the_numpy_form_bit_for_bit(method, options):
 # Where the constants of a run-time n are those of a fixed n, computed in float32 rather
 # than float64: the lobe agrees with specular() to a few float32 roundings of 1 (times 2^j
 # where squarings follow, and the angle's amplification through arccos near 1).
-SAME_CONSTANTS = {"exact": 2e-4, "schlick": 1e-6, "lyon": 1e-5, "power-angle": 2e-4,
-                  "kuijk-blake": 1e-5, "taylor": 1e-4, "lut": 1e-6}
+SAME_CONSTANTS = {
+    "exact": 2e-4,
+    "schlick": 1e-6,
+    "lyon": 1e-5,
+    "power-angle": 2e-4,
+    "kuijk-blake": 1e-5,
+    "taylor": 1e-4,
+    "lut": 1e-6,
+}
 
 
 @pytest.mark.parametrize("method", sorted(SAME_CONSTANTS))
@@ -100,8 +142,9 @@ def test_runtime_lobe_is_the_fixed_n_lobe_where_the_constants_are_closed_forms(m
         assert np.max(np.abs(got - expected)) <= SAME_CONSTANTS[method], n
 
 
-@pytest.mark.parametrize(("method", "squarings"), [("scaled-schlick", None),
-                                                    ("pow2-schlick", 2), ("pow2-linear", 4)])
+@pytest.mark.parametrize(
+    ("method", "squarings"), [("scaled-schlick", None), ("pow2-schlick", 2), ("pow2-linear", 4)]
+)
 def test_fitted_runtime_lobe_keeps_the_error_its_comment_states(method, squarings):
     from specshade.fitting.runtime import parameter_fit
 
@@ -112,7 +155,8 @@ def test_fitted_runtime_lobe_keeps_the_error_its_comment_states(method, squaring
     graph = trace_runtime(method, **options)
     for n in (1.0, 3.0, 64.0, 300.0, 1024.0):
         t = np.float32(0.6 ** (1.0 / n)) + (1 - np.float32(0.6 ** (1.0 / n))) * np.linspace(
-            0.0, 1.0, 3001, dtype=np.float32)
+            0.0, 1.0, 3001, dtype=np.float32
+        )
         got = evaluate(graph, t, n=n).astype(np.float64)
         exact = t.astype(np.float64) ** n
         slack = 2 ** (squarings or 0) * 16 * 2.0**-24
@@ -169,8 +213,11 @@ def _build_pairs(sources, compiler, suffix, directory, prelude=""):
     path = directory / f"runtime{suffix}"
     path.write_text(text)
     library = directory / f"runtime{suffix}.so"
-    run = subprocess.run([*compiler, *C_FLAGS, "-shared", "-fPIC", "-o", str(library),
-                          str(path), "-lm"], capture_output=True, text=True)
+    run = subprocess.run(
+        [*compiler, *C_FLAGS, "-shared", "-fPIC", "-o", str(library), str(path), "-lm"],
+        capture_output=True,
+        text=True,
+    )
     assert run.returncode == 0, run.stderr[-4000:]
     loaded = ctypes.CDLL(str(library))
     loaded.evaluate_lobe.argtypes = [ctypes.c_int] + [ctypes.c_void_p] * 3 + [ctypes.c_long]
@@ -195,9 +242,15 @@ def _check(graph, got, expected, t, n) -> str:
     if len(uncertain) <= 2:  # every combination of ulp steps: an exact bound
         low, high = ulp_envelope(graph, t[differ], uncertain, n=n[differ])
     else:  # the corners of the stated errors, and the roundings downstream of them
-        low, high = envelope(graph, t[differ], lambda node, value, operands: C_LIBRARY_ULPS * (
-            np.spacing(np.abs(value.astype(np.float32))).astype(np.float64)), list(uncertain),
-            n=n[differ])
+        low, high = envelope(
+            graph,
+            t[differ],
+            lambda node, value, operands: (
+                C_LIBRARY_ULPS * (np.spacing(np.abs(value.astype(np.float32))).astype(np.float64))
+            ),
+            list(uncertain),
+            n=n[differ],
+        )
         slack = 2.0**-23 * 4 * 2**5
     inside = (got[differ] >= low - slack) & (got[differ] <= high + slack)
     assert inside.all(), (graph.method, t[differ][~inside][:3], n[differ][~inside][:3])
@@ -209,8 +262,12 @@ def runtime_c(tmp_path_factory):
     if not _has("cc"):
         pytest.skip("needs a C compiler (cc)")
     sources = [shader_source(m, language="c", uniform=True, **o) for m, o in RUNTIME_CASES]
-    return sources, _build_pairs(sources, ["cc", "-std=c99", "-pedantic", "-x", "c"], ".c",
-                                 tmp_path_factory.mktemp("runtime-c"))
+    return sources, _build_pairs(
+        sources,
+        ["cc", "-std=c99", "-pedantic", "-x", "c"],
+        ".c",
+        tmp_path_factory.mktemp("runtime-c"),
+    )
 
 
 def test_runtime_c_matches_numpy(runtime_c):
@@ -230,25 +287,36 @@ def test_runtime_c_matches_numpy(runtime_c):
 def test_runtime_cpp_and_metal_agree_with_c(runtime_c, tmp_path):
     sources, c = runtime_c
     cpp = _build_pairs(sources, ["g++", "-std=c++11", "-x", "c++"], ".cpp", tmp_path)
-    metal_sources = [shader_source(m, language="metal", uniform=True, **o)
-                     for m, o in RUNTIME_CASES]
-    metal = _build_pairs(metal_sources, ["g++", "-std=c++14", "-x", "c++"], ".metal.cpp",
-                         tmp_path, prelude=METAL_STAND_INS)
+    metal_sources = [
+        shader_source(m, language="metal", uniform=True, **o) for m, o in RUNTIME_CASES
+    ]
+    metal = _build_pairs(
+        metal_sources,
+        ["g++", "-std=c++14", "-x", "c++"],
+        ".metal.cpp",
+        tmp_path,
+        prelude=METAL_STAND_INS,
+    )
     for k, case in enumerate(RUNTIME_CASES):
         expected = c(k, T_GRID, N_GRID)
-        np.testing.assert_array_equal(cpp(k, T_GRID, N_GRID).view(np.uint32),
-                                      expected.view(np.uint32), err_msg=str(case))
+        np.testing.assert_array_equal(
+            cpp(k, T_GRID, N_GRID).view(np.uint32), expected.view(np.uint32), err_msg=str(case)
+        )
         np.testing.assert_array_equal(metal(k, T_GRID, N_GRID), expected, err_msg=str(case))
 
 
-@pytest.mark.skipif(not _has("glslangValidator") or not _has("spirv-val"),
-                    reason="needs glslang-tools and spirv-tools")
+@pytest.mark.skipif(
+    not _has("glslangValidator") or not _has("spirv-val"),
+    reason="needs glslang-tools and spirv-tools",
+)
 @pytest.mark.parametrize("version", VERSIONS["glsl"])
 def test_runtime_glsl_compiles(version, tmp_path):
     head, main = _GLSL_SHADER[version]
-    head = head.replace("float v_t;", "float v_t;\nuniform float u_n;") if version in (
-        "100", "300 es") else head.replace("in float v_t;", "in float v_t;\n"
-                                           "layout(location = 1) in float v_n;")
+    head = (
+        head.replace("float v_t;", "float v_t;\nuniform float u_n;")
+        if version in ("100", "300 es")
+        else head.replace("in float v_t;", "in float v_t;\nlayout(location = 1) in float v_n;")
+    )
     exponent = "u_n" if version in ("100", "300 es") else "v_n"
     functions, calls = [], []
     for k, (method, options) in enumerate(RUNTIME_CASES):
@@ -256,12 +324,12 @@ def test_runtime_glsl_compiles(version, tmp_path):
             with pytest.raises(ValueError, match="'300 es'"):
                 shader_source(method, language="glsl", version=version, uniform=True, **options)
             continue
-        source = shader_source(method, language="glsl", version=version, uniform=True,
-                               **options)
+        source = shader_source(method, language="glsl", version=version, uniform=True, **options)
         functions.append(_renamed(source, k))
         calls.append(f"lobe_{k}(v_t, {exponent})")
-    (tmp_path / "runtime.frag").write_text(head + "\n".join(functions)
-                                           + main.format(total=" + ".join(calls)))
+    (tmp_path / "runtime.frag").write_text(
+        head + "\n".join(functions) + main.format(total=" + ".join(calls))
+    )
     _run(["glslangValidator", "runtime.frag"], tmp_path)
     if version in ("330", "450"):
         flag, environment = ("-V", "vulkan1.0") if version == "450" else ("-G", "opengl4.5")
@@ -269,17 +337,36 @@ def test_runtime_glsl_compiles(version, tmp_path):
         _run(["spirv-val", "--target-env", environment, "runtime.spv"], tmp_path)
 
 
-@pytest.mark.skipif(not _has("glslangValidator") or not _has("spirv-val"),
-                    reason="needs glslang-tools and spirv-tools")
+@pytest.mark.skipif(
+    not _has("glslangValidator") or not _has("spirv-val"),
+    reason="needs glslang-tools and spirv-tools",
+)
 def test_runtime_hlsl_compiles_to_valid_spirv(tmp_path):
-    functions = [_renamed(shader_source(m, language="hlsl", uniform=True, **o), k)
-                 for k, (m, o) in enumerate(RUNTIME_CASES)]
+    functions = [
+        _renamed(shader_source(m, language="hlsl", uniform=True, **o), k)
+        for k, (m, o) in enumerate(RUNTIME_CASES)
+    ]
     total = " + ".join(f"lobe_{k}(t, n)" for k in range(len(RUNTIME_CASES)))
-    main = (f"\nfloat4 main(float t : TEXCOORD0, float n : TEXCOORD1) : SV_Target\n{{\n"
-            f"    return float4({total}, 0.0f, 0.0f, 1.0f);\n}}\n")
+    main = (
+        f"\nfloat4 main(float t : TEXCOORD0, float n : TEXCOORD1) : SV_Target\n{{\n"
+        f"    return float4({total}, 0.0f, 0.0f, 1.0f);\n}}\n"
+    )
     (tmp_path / "runtime.hlsl").write_text("\n".join(functions) + main)
-    _run(["glslangValidator", "-D", "-V", "-e", "main", "-S", "frag", "-o", "runtime.spv",
-          "runtime.hlsl"], tmp_path)
+    _run(
+        [
+            "glslangValidator",
+            "-D",
+            "-V",
+            "-e",
+            "main",
+            "-S",
+            "frag",
+            "-o",
+            "runtime.spv",
+            "runtime.hlsl",
+        ],
+        tmp_path,
+    )
     _run(["spirv-val", "runtime.spv"], tmp_path)
 
 
@@ -303,7 +390,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
 WGSL_RUN_TABLE_ENTRIES = 1024
 
 
-def test_runtime_wgsl_runs_on_lavapipe(wgpu_device):
+def test_runtime_wgsl_runs_on_lavapipe(wgpu_device):  # noqa: F811 - the fixture
     wgpu, device = wgpu_device
     usage = wgpu.BufferUsage
     finite = np.isfinite(N_GRID)  # WGSL may assume no NaN or infinity in n
@@ -316,13 +403,16 @@ def test_runtime_wgsl_runs_on_lavapipe(wgpu_device):
         if sum(table.value.size for table in graph.tables()) > WGSL_RUN_TABLE_ENTRIES:
             continue  # naga's validation only: see WGSL_RUN_TABLE_ENTRIES
         pipeline = device.create_compute_pipeline(
-            layout="auto", compute={"module": module, "entry_point": "main"})
+            layout="auto", compute={"module": module, "entry_point": "main"}
+        )
         buffers = [device.create_buffer_with_data(data=a, usage=usage.STORAGE) for a in (t, n)]
         out = device.create_buffer(size=t.nbytes, usage=usage.STORAGE | usage.COPY_SRC)
         group = device.create_bind_group(
             layout=pipeline.get_bind_group_layout(0),
-            entries=[{"binding": i, "resource": {"buffer": b}}
-                     for i, b in enumerate(buffers + [out])])
+            entries=[
+                {"binding": i, "resource": {"buffer": b}} for i, b in enumerate(buffers + [out])
+            ],
+        )
         encoder = device.create_command_encoder()
         compute = encoder.begin_compute_pass()
         compute.set_pipeline(pipeline)
@@ -334,19 +424,24 @@ def test_runtime_wgsl_runs_on_lavapipe(wgpu_device):
         expected = evaluate(graph, t, n=n)
         differ = got.view(np.uint32) != expected.view(np.uint32)
         if differ.any():
-            uncertain = [node for node in graph.nodes
-                         if node.op in TRANSCENDENTAL + ("divide", "sqrt")]
+            uncertain = [
+                node for node in graph.nodes if node.op in TRANSCENDENTAL + ("divide", "sqrt")
+            ]
             if len(uncertain) <= 6:
                 from test_codegen import wgsl_error
 
                 low, high = envelope(graph, t[differ], wgsl_error, uncertain, n=n[differ])
                 bad = (got[differ] < low - WGSL_ROUNDING_SLACK) | (
-                    got[differ] > high + WGSL_ROUNDING_SLACK)
+                    got[differ] > high + WGSL_ROUNDING_SLACK
+                )
                 assert not bad.any(), (method, t[differ][bad][:3], n[differ][bad][:3])
             else:  # too many uncertain values for the envelope's corners: a loose bound
                 assert np.abs(got - expected).max() <= 1e-3, method
-        agreement[method] = "bit-identical" if not differ.any() else _agreement(
-            differ.mean(), got[differ], expected[differ])
+        agreement[method] = (
+            "bit-identical"
+            if not differ.any()
+            else _agreement(differ.mean(), got[differ], expected[differ])
+        )
     print("\nWGSL, run-time n: " + "; ".join(f"{m}: {a}" for m, a in agreement.items()))
 
 
@@ -381,14 +476,19 @@ def test_a_new_runtime_formula_compiles_everywhere(toy_runtime_method, tmp_path)
 
     for language in LANGUAGES:
         for version in VERSIONS[language]:
-            source = shader_source(toy_runtime_method, language=language, version=version,
-                                   uniform=True)
+            source = shader_source(
+                toy_runtime_method, language=language, version=version, uniform=True
+            )
             assert "a = 1 + 1/n." in source
     lobe = export_lobe(toy_runtime_method, uniform=True, one_minus_t="cross")
     assert "spec_lobe_nh(vec3 N, vec3 H, float n)" in lobe.code
     if _has("cc"):
-        run = _build_pairs([shader_source(toy_runtime_method, language="c", uniform=True)],
-                           ["cc", "-std=c99", "-x", "c"], ".c", tmp_path)
+        run = _build_pairs(
+            [shader_source(toy_runtime_method, language="c", uniform=True)],
+            ["cc", "-std=c99", "-x", "c"],
+            ".c",
+            tmp_path,
+        )
         graph = trace_runtime(toy_runtime_method)
         expected = _direct(toy_runtime_method, {}, T_GRID, N_GRID)
         np.testing.assert_array_equal(evaluate(graph, T_GRID, n=N_GRID), expected)

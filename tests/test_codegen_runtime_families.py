@@ -17,11 +17,11 @@ from specshade.codegen.evaluate import evaluate
 from specshade.fitting.families import measurement_grid
 from specshade.fitting.family_tables import (
     RUNTIME_FAR_N,
+    column_notes,
     runtime_table,
     runtime_table_error,
     table_columns,
 )
-from specshade.lobes._families import column_notes
 
 # Every shipped column, as the method's options.
 COLUMNS = [

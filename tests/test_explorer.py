@@ -27,7 +27,6 @@ from specshade.analysis.metrics import measure
 from specshade.codegen import shader_source
 from specshade.codegen.three import THREE_INCLUDE, three_patch
 from specshade.glsl import export_lobe
-
 from test_cli import assert_one_line_error, run_main
 
 
@@ -37,8 +36,9 @@ def data():
 
 
 def embedded(page: str) -> dict:
-    match = re.search(r'<script id="specshade-data" type="application/json">(.*?)</script>',
-                      page, re.S)
+    match = re.search(
+        r'<script id="specshade-data" type="application/json">(.*?)</script>', page, re.S
+    )
     return json.loads(match.group(1))
 
 
@@ -57,7 +57,7 @@ def test_every_method_and_option_value_carries_the_library_export(data):
 
 
 def test_the_lut_table_is_embedded_as_float32_bit_for_bit(data):
-    (sampler, table), = data["methods"]["lut"]["variants"][""]["lobe"]["textures"].items()
+    ((sampler, table),) = data["methods"]["lut"]["variants"][""]["lobe"]["textures"].items()
     expected = export_lobe("lut", uniform=True, version="300 es").textures[sampler]
     values = np.frombuffer(base64.b64decode(table["base64"]), dtype="<f4")
     assert (table["height"], table["width"]) == expected.shape
@@ -73,8 +73,9 @@ def test_every_table_of_a_lobe_is_embedded_not_only_luts():
         assert expected and set(lobe["textures"]) == set(expected)
         for sampler, table in lobe["textures"].items():
             values = np.frombuffer(base64.b64decode(table["base64"]), dtype="<f4")
-            np.testing.assert_array_equal(values.reshape(expected[sampler].shape),
-                                          expected[sampler])
+            np.testing.assert_array_equal(
+                values.reshape(expected[sampler].shape), expected[sampler]
+            )
     assert families["methods"]["pow2-poly"]["default_option"] == 3
 
 
@@ -113,7 +114,8 @@ def test_the_spheres_keep_their_own_exponents_and_labels():
     spheres = frame_data("spheres")
     assert [m["exponent"] for m in spheres["geometry"]["materials"]] == [1, 4, 16, 64, 256]
     assert [label["text"] for label in spheres["labels"]] == [
-        f"n = {n}" for n in (1, 4, 16, 64, 256)]
+        f"n = {n}" for n in (1, 4, 16, 64, 256)
+    ]
     assert all(0 <= label["x"] <= spheres["width"] for label in spheres["labels"])
 
 
@@ -124,7 +126,8 @@ def test_the_page_shaders_are_the_gl_renderers_reflection_model():
     fragment = parts["frame"]["fragment_prefix"] + parts["frame"]["fragment_suffix"]
     assert fragment.startswith("#version 300 es")
     body = renderer.REFLECTION_GLSL.replace("{blinn_call}", "explorer_lobe(t)").replace(
-        "{phong_call}", "explorer_lobe(t)")
+        "{phong_call}", "explorer_lobe(t)"
+    )
     assert body in fragment
     assert "spec_lobe(" not in fragment.replace("spec_lobe(t, lobe_n)", "")  # no lobe of its own
 
@@ -138,15 +141,24 @@ def test_the_page_inlines_everything_and_escapes_script_ends(data, tmp_path):
     assert "src=" not in page and "http" not in page.split("<script", 1)[1]  # no network
     path = write_explorer(tmp_path, data)
     assert path.name == "explorer.html" and embedded(path.read_text())["method_names"] == [
-        "schlick", "pow2-schlick", "lut"]
+        "schlick",
+        "pow2-schlick",
+        "lut",
+    ]
 
 
 def test_the_default_page_offers_every_registered_method_with_a_runtime_n(tmp_path):
     page = explorer_html()
     expected = [m for m in method_names() if specshade.get_method(m).runtime is not None]
     assert embedded(page)["method_names"] == expected
-    assert {"schlick", "pow2-schlick", "lut", "chebyshev", "pow2-poly",
-            "spherical-gaussian"} <= set(expected)
+    assert {
+        "schlick",
+        "pow2-schlick",
+        "lut",
+        "chebyshev",
+        "pow2-poly",
+        "spherical-gaussian",
+    } <= set(expected)
     # Every registered method but pow2-rational, whose fits are made for one n at a time.
     assert set(method_names()) - set(expected) == {"pow2-rational"}
 
@@ -165,13 +177,15 @@ def test_explorer_lobe_refuses_bad_methods_and_options():
 def test_the_report_links_the_explorer(tmp_path, monkeypatch):
     from specshade.analysis import report
 
-    monkeypatch.setattr(report, "STANDARD_SECTIONS", (
-        report.SectionBuilder("explorer", 1, report.build_explorer),))
+    monkeypatch.setattr(
+        report, "STANDARD_SECTIONS", (report.SectionBuilder("explorer", 1, report.build_explorer),)
+    )
     index = report.write_report(tmp_path / "out")
     page = index.read_text(encoding="utf-8")
     assert 'href="explorer.html"' in page
     assert embedded((index.parent / "explorer.html").read_text())["method_names"] == [
-        m for m in method_names() if specshade.get_method(m).runtime is not None]
+        m for m in method_names() if specshade.get_method(m).runtime is not None
+    ]
 
 
 # --------------------------------------------------------------------------- three.js
@@ -180,19 +194,23 @@ def test_the_report_links_the_explorer(tmp_path, monkeypatch):
 def test_the_three_module_carries_the_library_lobe():
     module = three_patch("pow2-schlick", 64, squarings=4)
     code = json.loads(re.search(r"export const SPECSHADE_LOBE_GLSL = (.*);\n", module).group(1))
-    assert code == shader_source("pow2-schlick", 64, language="glsl", version="300 es",
-                                 squarings=4)
-    assert 'export const SPECSHADE_N = 64;' in module
+    assert code == shader_source(
+        "pow2-schlick", 64, language="glsl", version="300 es", squarings=4
+    )
+    assert "export const SPECSHADE_N = 64;" in module
     assert json.dumps(THREE_INCLUDE) in module
     assert "customProgramCacheKey" in module  # one three.js program per method and n
 
 
-@pytest.mark.parametrize("args, options, match", [
-    (("nope", 8), {}, "valid methods are"),
-    (("lut", 600), {}, "n = 600"),
-    (("schlick", 0), {}, "n = 0"),
-    (("pow2-schlick", 8), {"colour": 2}, "colour"),
-])
+@pytest.mark.parametrize(
+    "args, options, match",
+    [
+        (("nope", 8), {}, "valid methods are"),
+        (("lut", 600), {}, "n = 600"),
+        (("schlick", 0), {}, "n = 0"),
+        (("pow2-schlick", 8), {"colour": 2}, "colour"),
+    ],
+)
 def test_three_patch_refuses_what_shader_source_refuses(args, options, match):
     with pytest.raises(ValueError, match=match):
         shader_source(*args, language="glsl", version="300 es", **options)
@@ -201,29 +219,41 @@ def test_three_patch_refuses_what_shader_source_refuses(args, options, match):
 
 
 def test_the_command_writes_the_three_module(tmp_path):
-    status, stdout, stderr = run_main("shader", "--target", "three", "--method", "pow2-schlick",
-                                      "--n", "64")
+    status, stdout, stderr = run_main(
+        "shader", "--target", "three", "--method", "pow2-schlick", "--n", "64"
+    )
     assert status == 0, stderr
     assert stdout == three_patch("pow2-schlick", 64.0)
     out = tmp_path / "lobe.js"
-    status, stdout, _ = run_main("shader", "--target", "THREE", "--method", "lut", "--n", "32",
-                                 "--out", out)
+    status, stdout, _ = run_main(
+        "shader", "--target", "THREE", "--method", "lut", "--n", "32", "--out", out
+    )
     assert status == 0 and str(out) in stdout
     assert out.read_text() == three_patch("lut", 32.0)
 
 
-@pytest.mark.parametrize("args, fragment", [
-    (("--target", "babylon", "--method", "schlick", "--n", "8"), "--target = 'babylon' must be one of 'three'"),
-    (("--target", "three", "--lang", "glsl", "--method", "schlick", "--n", "8"),
-     "without --lang"),
-    (("--target", "three", "--fma", "--method", "schlick", "--n", "8"), "--fma"),
-    (("--method", "schlick", "--n", "8"), "give --lang"),
-    (("--target", "three", "--method", "schlick", "--uniform"), "not --uniform"),
-    (("--target", "three", "--method", "nope", "--n", "8"), "valid methods are"),
-    (("--target", "three", "--method", "lut", "--n", "600"), "n = 600"),
-    (("--target", "three", "--method", "schlick", "--n", "8", "--option", "k=2"),
-     "accepted options"),
-])
+@pytest.mark.parametrize(
+    "args, fragment",
+    [
+        (
+            ("--target", "babylon", "--method", "schlick", "--n", "8"),
+            "--target = 'babylon' must be one of 'three'",
+        ),
+        (
+            ("--target", "three", "--lang", "glsl", "--method", "schlick", "--n", "8"),
+            "without --lang",
+        ),
+        (("--target", "three", "--fma", "--method", "schlick", "--n", "8"), "--fma"),
+        (("--method", "schlick", "--n", "8"), "give --lang"),
+        (("--target", "three", "--method", "schlick", "--uniform"), "not --uniform"),
+        (("--target", "three", "--method", "nope", "--n", "8"), "valid methods are"),
+        (("--target", "three", "--method", "lut", "--n", "600"), "n = 600"),
+        (
+            ("--target", "three", "--method", "schlick", "--n", "8", "--option", "k=2"),
+            "accepted options",
+        ),
+    ],
+)
 def test_bad_three_arguments_get_one_line_and_write_nothing(args, fragment, tmp_path):
     out = tmp_path / "lobe.js"
     status, _, stderr = run_main("shader", *args, "--out", out)

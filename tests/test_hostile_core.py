@@ -508,8 +508,7 @@ def test_glsl_compiles_as_glsl_es_100(tmp_path, method, uniform):
     if uniform and method not in RUNTIME_N_METHODS:
         pytest.skip("fitted per n: no run-time-n form (test_glsl_export checks the refusal)")
     if uniform and trace_runtime(method).tables():
-        pytest.skip("reads a table at run time: ES 3.00 (test_codegen_runtime checks the "
-                    "refusal)")
+        pytest.skip("reads a table at run time: ES 3.00 (test_codegen_runtime checks the refusal)")
     code = glsl_function(method, None if uniform else 64, uniform=uniform)
     call = "spec_lobe(0.5, 64.0)" if uniform else "spec_lobe(0.5)"
     shader = tmp_path / "lobe.frag"

@@ -115,8 +115,20 @@ def _records(method: str, options: dict) -> list[dict]:
     from .metrics import measure
 
     low, high = get_method(method).n_range
-    keys = ("n", "params", "max_rel_error", "max_abs_error", "monotonic", "multiplications",
-            "divisions", "additions", "transcendentals", "comparisons", "conversions", "lookups")
+    keys = (
+        "n",
+        "params",
+        "max_rel_error",
+        "max_abs_error",
+        "monotonic",
+        "multiplications",
+        "divisions",
+        "additions",
+        "transcendentals",
+        "comparisons",
+        "conversions",
+        "lookups",
+    )
     records = []
     for n in EXPLORER_N:
         if low <= n <= high:
@@ -132,7 +144,7 @@ def method_data(method: str) -> dict:
     option, values = VARIANT_OPTIONS.get(method, (None, (None,)))
     variants = {}
     for value in values:
-        options = {} if option is None else {option: value}
+        options: dict = {} if option is None else {option: value}
         variants["" if value is None else str(value)] = {
             "lobe": explorer_lobe(method, **options),
             "records": _records(method, options),
@@ -160,8 +172,9 @@ def _geometry(scene) -> dict:
     for index in range(len(geometry.materials)):
         members = np.flatnonzero(faces == index)
         if members.size:  # the faces of one mesh are contiguous
-            draws.append({"material": index, "first_face": int(members[0]),
-                          "face_count": int(members.size)})
+            draws.append(
+                {"material": index, "first_face": int(members[0]), "face_count": int(members.size)}
+            )
     return {
         "positions": _base64(np.asarray(geometry.positions, dtype="<f4")),
         "normals": _base64(np.asarray(geometry.normals, dtype="<f4")),
@@ -201,8 +214,11 @@ def frame_data(scene_name: str) -> dict:
         raise ValueError(f"the explorer draws at most {MAX_LIGHTS} lights")
     near, far = depth_range(camera, scene.bounds)
     matrix = world_to_clip(camera, frame.width / frame.height, near, far)
-    anchors = camera.project([label.anchor for label in scene.labels], size) if (
-        scene.labels) else np.zeros((0, 2))
+    anchors = (
+        camera.project([label.anchor for label in scene.labels], size)
+        if (scene.labels)
+        else np.zeros((0, 2))
+    )
     return {
         "name": scene.name,
         "width": frame.width,
@@ -216,8 +232,11 @@ def frame_data(scene_name: str) -> dict:
         "ambient": list(scene.ambient),
         "background": list(scene.background),
         "lights": [
-            {"kind": 0 if light.kind == "directional" else 1, "vector": list(light.vector),
-             "strength": [float(v) for v in np.multiply(light.color, light.intensity)]}
+            {
+                "kind": 0 if light.kind == "directional" else 1,
+                "vector": list(light.vector),
+                "strength": [float(v) for v in np.multiply(light.color, light.intensity)],
+            }
             for light in lights
         ],
         "labels": [
@@ -230,8 +249,9 @@ def frame_data(scene_name: str) -> dict:
 
 # ------------------------------------------------------------------------------- shaders
 
-GLSL_ES_VERSION = "#version 300 es\nprecision highp float;\nprecision highp int;\n" \
-                  "precision highp sampler2D;"
+GLSL_ES_VERSION = (
+    "#version 300 es\nprecision highp float;\nprecision highp int;\nprecision highp sampler2D;"
+)
 
 # The sRGB transfer function of specshade.render.image, and the heat map's colours.
 DISPLAY_GLSL = """
@@ -323,10 +343,12 @@ def shader_parts() -> dict:
     from ..gl import renderer
 
     reflection = renderer.REFLECTION_GLSL.replace("{blinn_call}", "explorer_lobe(t)").replace(
-        "{phong_call}", "explorer_lobe(t)")
+        "{phong_call}", "explorer_lobe(t)"
+    )
     common = dict(version=GLSL_ES_VERSION, max_lights=renderer.MAX_LIGHTS)
     vertex = renderer.VERTEX_SHADER.format(
-        **common, color_outputs="", lobe="", reflection="", vertex_shading="")
+        **common, color_outputs="", lobe="", reflection="", vertex_shading=""
+    )
     marker = "// ---- the lobes ----"
     shading = renderer.PHONG_FRAGMENT.replace(
         "color = vec4(reflection_model(surface_position, N, V), 1.0);",
@@ -335,15 +357,20 @@ def shader_parts() -> dict:
     if "explorer_shade" not in shading:
         raise RuntimeError("the GL renderer's Phong fragment changed: update the explorer")
     fragment = renderer.FRAGMENT_SHADER.format(
-        **common, color_inputs="", lobe=marker,
+        **common,
+        color_inputs="",
+        lobe=marker,
         reflection=LOBE_SWITCH_GLSL + DISPLAY_GLSL + reflection + EXPLORER_MAIN,
         fragment_shading=shading,
     )
     prefix, suffix = fragment.split(marker)
     return {
         "frame": {"vertex": vertex, "fragment_prefix": prefix, "fragment_suffix": suffix},
-        "plot": {"vertex": PLOT_VERTEX, "fragment_prefix": GLSL_ES_VERSION + "\n",
-                 "fragment_suffix": PLOT_FRAGMENT_MAIN},
+        "plot": {
+            "vertex": PLOT_VERTEX,
+            "fragment_prefix": GLSL_ES_VERSION + "\n",
+            "fragment_suffix": PLOT_FRAGMENT_MAIN,
+        },
     }
 
 
@@ -372,8 +399,13 @@ def explorer_data(methods=None, scenes=("teapot", "spheres")) -> dict:
         "plot_samples": PLOT_SAMPLES,
         "epicenter": 0.6,
         "shaders": shader_parts(),
-        "defaults": {"method": "pow2-schlick", "n": 64, "scene": "teapot",
-                     "view": "approximation", "scale": 4},
+        "defaults": {
+            "method": "pow2-schlick",
+            "n": 64,
+            "scene": "teapot",
+            "view": "approximation",
+            "scale": 4,
+        },
     }
 
 
@@ -387,10 +419,12 @@ def explorer_html(data: dict | None = None) -> str:
     # "</" would end the script element early.
     payload = json.dumps(data, separators=(",", ":")).replace("</", "<\\/")
     page = _static("explorer.html")
-    for key, value in (("{{style}}", _static("explorer.css")),
-                       ("{{data}}", payload),
-                       ("{{script}}", _static("explorer.js")),
-                       ("{{version}}", html.escape(str(data["version"])))):
+    for key, value in (
+        ("{{style}}", _static("explorer.css")),
+        ("{{data}}", payload),
+        ("{{script}}", _static("explorer.js")),
+        ("{{version}}", html.escape(str(data["version"]))),
+    ):
         if key not in page:
             raise RuntimeError(f"the explorer template lacks {key}")
         page = page.replace(key, value)

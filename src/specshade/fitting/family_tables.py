@@ -53,7 +53,7 @@ RESTART_EVERY = 32
 
 def table_columns() -> list[tuple]:
     """``(family, degrees, squarings, criterion)`` of every shipped column."""
-    columns = [("pow2-poly", (d,), 4 - d, "relative") for d in (3, 4)]
+    columns: list[tuple] = [("pow2-poly", (d,), 4 - d, "relative") for d in (3, 4)]
     columns += [("pow2-poly", (d,), 5 - d, "absolute") for d in (3, 4)]
     columns += [("pow2-poly", (4,), 0, "absolute")]
     columns += [("spherical-gaussian", (), 0, criterion) for criterion in CRITERIA]
@@ -80,7 +80,9 @@ def fit_column(column: tuple, n_values=FAMILY_TABLE_N) -> dict:
     started from the previous one (see the module notes). Coefficients are stored to
     :data:`STORED_DIGITS` significant digits and the error is measured on them."""
     family, degrees, squarings, criterion = column
-    coefficients, cuts, errors = [], [], []
+    coefficients: list = []
+    cuts: list = []
+    errors: list = []
     previous, previous_relative = None, None
     for index, n in enumerate(n_values):
         args = (family, float(n), degrees, squarings, criterion, SCALE_EPICENTER)
@@ -121,7 +123,7 @@ def generate_family_tables(n_values=FAMILY_TABLE_N, n_jobs: int = -1, columns=No
     results = Parallel(n_jobs=n_jobs)(
         delayed(fit_column)(column, tuple(n_values)) for column in columns
     )
-    tables = {"epicenter": SCALE_EPICENTER, "n": [int(n) for n in n_values], "columns": {}}
+    tables: dict = {"epicenter": SCALE_EPICENTER, "n": [int(n) for n in n_values], "columns": {}}
     for column, result in zip(columns, results):
         tables["columns"][column_key(*column)] = result
     return tables
@@ -314,8 +316,6 @@ def runtime_table_error(
     :class:`RuntimeTableError`. About a second."""
     import numpy as np
 
-    from ..lobes._families import column_runtime
-
     formula, arguments = column_runtime(family, degrees, squarings, criterion)
     fitted = np.asarray(
         _shipped()["columns"][column_key(family, degrees, squarings, criterion)]["error"]
@@ -337,4 +337,77 @@ def runtime_table_error(
         fractional_n=float(fractional_n[worst]),
         excess=float(max(excess.max(), 0.0)),
         far_excess=float(max(excess[far].max(), 0.0)),
+    )
+
+
+# The run-time form of a shipped column (the families' LobeMethod.runtime).
+
+
+def column_runtime(family: str, degrees: tuple, squarings: int, criterion: str):
+    """``(formula, arguments)`` of a shipped column (see
+    :func:`specshade.fitting.family_tables.runtime_table`) with ``n`` a run-time value:
+    ``arguments(n)`` reads the table's row at ``n`` (rows of floor(n) and floor(n) + 1
+    blended linearly) and returns what the fixed-``n`` formula takes."""
+    from ..lobes._families import pow2_poly_form, spherical_gaussian_form
+    from ..lobes._forms import interpolated_row, squaring_floor
+
+    table = runtime_table(family, tuple(degrees), squarings, criterion)
+    if family == "spherical-gaussian":
+        return spherical_gaussian_form, lambda n: (interpolated_row(table, n)[0],)
+    degree, floor = degrees[0], squaring_floor(squarings)
+
+    def arguments(n):
+        row = interpolated_row(table, n)
+        return (tuple(reversed(row[:degree])) + (1.0,), row[degree], squarings, floor)
+
+    return pow2_poly_form, arguments
+
+
+def tabulated_runtime_columns(family: str) -> list[tuple]:
+    """The ``(degrees, squarings, criterion)`` that a run-time ``n`` of ``family`` takes:
+    the shipped columns."""
+    return [
+        (degrees, squarings, criterion)
+        for name, degrees, squarings, criterion in table_columns()
+        if name == family and is_tabulated(name, degrees, squarings, criterion)
+    ]
+
+
+def check_runtime_epicenter(family: str, criterion: str, epicenter) -> None:
+    """The shipped relative fits are for epicenter 0.6; anything else is refused."""
+    from ..lobes._families import validate_epicenter
+
+    epicenter = validate_epicenter(epicenter)
+    if criterion == "relative" and epicenter != SCALE_EPICENTER:
+        raise ValueError(
+            f"option epicenter = {epicenter:g}: with a run-time n, {family} takes the shipped "
+            f"fits, epicenter {SCALE_EPICENTER:g}"
+        )
+
+
+def _percent_or_steps(error: float, criterion: str) -> str:
+    return f"{100 * error:.3g} %" if criterion == "relative" else f"{255 * error:.3g}/255"
+
+
+def column_notes(family: str, degrees: tuple, squarings: int, criterion: str) -> tuple:
+    """What reading the shipped column at a run-time ``n`` costs, measured
+    (:func:`specshade.fitting.family_tables.runtime_table_error`), one line each."""
+    table = runtime_table(family, tuple(degrees), squarings, criterion)
+    error = runtime_table_error(family, tuple(degrees), squarings, criterion)
+    where = "on the epicenter 0.6" if criterion == "relative" else "on [0, 1]"
+    kind = "relative" if criterion == "relative" else "absolute"
+    fractions = ", ".join(f"k + {f:g}" for f in RUNTIME_FRACTIONS)
+
+    def show(value):
+        return _percent_or_steps(value, criterion)
+
+    return (
+        f"Constants: the shipped {criterion} fits for n = 1..1024, a {table.shape[0]} x "
+        f"{table.shape[1]} float32 table; rows floor(n) and floor(n) + 1 blended linearly.",
+        f"  max {kind} error {where}: {show(error.integer_error)} at integer n (the fixed-n "
+        f"fits: {show(error.fitted_error)}),",
+        f"  {show(error.fractional_error)} at n = {fractions} (worst at n = "
+        f"{error.fractional_n:g}), at most {show(error.excess)} above the larger fixed-n "
+        f"error of k and k + 1,",
+        f"  {show(error.far_excess)} above it for n >= {RUNTIME_FAR_N:g}.",
     )

@@ -55,12 +55,8 @@ from __future__ import annotations
 from ._base import LobeMethod, Prepared, RuntimeForm
 from ._families import (
     check_family_options,
-    check_runtime_epicenter,
-    column_notes,
-    column_runtime,
     high_first,
     pow2_poly_form,
-    tabulated_runtime_columns,
 )
 from ._forms import check_integer_option, squaring_floor
 
@@ -117,6 +113,13 @@ def _runtime(
     criterion: str = "relative",
     epicenter: float = 0.6,
 ) -> RuntimeForm:
+    from ..fitting.family_tables import (
+        check_runtime_epicenter,
+        column_notes,
+        column_runtime,
+        tabulated_runtime_columns,
+    )
+
     degree = check_integer_option("degree", degree, 1, MAX_DEGREE)
     if squarings is None:
         from ._families import check_criterion_option

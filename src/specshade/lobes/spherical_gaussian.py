@@ -38,9 +38,6 @@ from __future__ import annotations
 from ._base import LobeMethod, Prepared, RuntimeForm
 from ._families import (
     check_family_options,
-    check_runtime_epicenter,
-    column_notes,
-    column_runtime,
     spherical_gaussian_form,
 )
 from ._forms import check_real_option
@@ -71,6 +68,12 @@ def _prepare(
 def _runtime(
     rate: float | None = None, criterion: str = "relative", epicenter: float = 0.6
 ) -> RuntimeForm:
+    from ..fitting.family_tables import (
+        check_runtime_epicenter,
+        column_notes,
+        column_runtime,
+    )
+
     criterion, _, _ = check_family_options(criterion, 0.6, 0, 0, 0)
     if rate is not None:
         raise ValueError(
