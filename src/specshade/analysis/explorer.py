@@ -45,6 +45,7 @@ from importlib import resources
 import numpy as np
 
 from .._files import write_text
+from .._ops import COUNT_KEYS
 from ..lobes import get_method, method_names
 
 __all__ = [
@@ -115,20 +116,7 @@ def _records(method: str, options: dict) -> list[dict]:
     from .metrics import measure
 
     low, high = get_method(method).n_range
-    keys = (
-        "n",
-        "params",
-        "max_rel_error",
-        "max_abs_error",
-        "monotonic",
-        "multiplications",
-        "divisions",
-        "additions",
-        "transcendentals",
-        "comparisons",
-        "conversions",
-        "lookups",
-    )
+    keys = ("n", "params", "max_rel_error", "max_abs_error", "monotonic", *COUNT_KEYS)
     records = []
     for n in EXPLORER_N:
         if low <= n <= high:

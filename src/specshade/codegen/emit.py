@@ -65,24 +65,14 @@ from .languages import (  # noqa: F401 - the languages are part of this module's
     texture_width,
 )
 from .ranges import bounds as value_bounds
-from .trace import Graph, Node
+from .trace import UNARY_UFUNCS, Graph, Node
 
 __all__ = ["DEFAULT_VERSIONS", "LANGUAGES", "VERSIONS", "emit", "language_for"]
 
 _SYMBOLS = {"add": "+", "subtract": "-", "multiply": "*", "divide": "/"}
-# Operations written as a function call (where the language has the function).
-_CALLS = (
-    "arccos",
-    "cos",
-    "sin",
-    "arctan",
-    "sqrt",
-    "exp",
-    "exp2",
-    "log",
-    "log2",
-    "floor",
-    "rint",
+# Operations written as a function call (where the language has the function): the unary
+# ufuncs but those written with operators, and fma and clip.
+_CALLS = tuple(op for op in UNARY_UFUNCS if op not in ("negative", "square", "reciprocal")) + (
     "fma",
     "clip",
 )
