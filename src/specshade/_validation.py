@@ -7,8 +7,9 @@ import numbers
 
 import numpy as np
 
-N_MIN = 1.0
-N_MAX = 1024.0
+from .defaults import N_RANGE
+
+N_MIN, N_MAX = N_RANGE
 
 # The epicenter's lower bound y_e lies in [EPICENTER_MIN, 1). Below 1e-10 the epicenter
 # t^n >= y_e reaches so far into the lobe's tail that the relative error of every method on

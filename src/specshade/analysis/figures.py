@@ -32,6 +32,8 @@ from pathlib import Path
 
 import matplotlib
 
+from ..defaults import EPICENTER
+
 # Headless, unless an interactive program has already chosen a backend through pyplot.
 if "matplotlib.pyplot" not in sys.modules:
     matplotlib.use("Agg")
@@ -66,7 +68,6 @@ __all__ = [
 ]
 
 PAPER_N = np.arange(1, 257)
-EPICENTER = 0.6
 SQUARINGS = tuple(range(6))
 # Log axes cannot show an error of 0 (a method exact at that n): such points are drawn here.
 ERROR_FLOOR = 1e-7

@@ -13,6 +13,7 @@ import numpy as np
 
 from .._json import jsonable
 from .._validation import validate_epicenter, validate_exponent
+from ..defaults import EPICENTER
 from ..fitting.minimax import epicenter_low, error_extrema, is_monotonic, monotonicity_grid
 from ..lobes import get_method, prepare
 from .opcount import operation_counts
@@ -56,7 +57,7 @@ def max_absolute_error(method: str, n, **options) -> float:
     return float(np.max(np.abs(_lobe(prepared, t) - t**n)))
 
 
-def periphery(method: str, n, epicenter: float = 0.6, **options) -> dict:
+def periphery(method: str, n, epicenter: float = EPICENTER, **options) -> dict:
     """Behaviour past the epicenter, where $t^n < y_e$.
 
     Parameters
@@ -105,7 +106,7 @@ def periphery(method: str, n, epicenter: float = 0.6, **options) -> dict:
     }
 
 
-def measure(method: str, n, epicenter: float = 0.6, **options) -> dict:
+def measure(method: str, n, epicenter: float = EPICENTER, **options) -> dict:
     """One record of everything specshade measures for ``method`` at exponent ``n``.
 
     Keys: ``method``, ``n``, ``params``, ``max_rel_error`` (on the epicenter),

@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import click
 
+from ..defaults import EPICENTER
+
 
 @click.command("best")
 @click.option("--n", "n_text", required=True, metavar="N", help="The exponent, in [1, 1024].")
@@ -51,7 +53,7 @@ import click
 @click.option(
     "--epicenter",
     type=float,
-    default=0.6,
+    default=EPICENTER,
     show_default=True,
     help="Lower bound y_e of the epicenter t**n >= y_e.",
 )

@@ -19,6 +19,7 @@ from rich.progress import (
 from .. import _files
 from .._json import dumps
 from .._validation import validate_epicenter, validate_exponent
+from ..defaults import EPICENTER
 from ..lobes import LobeMethod, get_method, method_names
 
 PROG = "specshade"
@@ -298,7 +299,7 @@ _option_option = click.option(
 _epicenter_option = click.option(
     "--epicenter",
     type=float,
-    default=0.6,
+    default=EPICENTER,
     show_default=True,
     help="Lower bound y_e of the epicenter t**n >= y_e, where the relative error is measured.",
 )

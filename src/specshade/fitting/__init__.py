@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field
 
 from .._validation import validate_epicenter, validate_exponent
+from ..defaults import EPICENTER
 from ..lobes import get_method, prepare
 from ..lobes._base import thawed_value
 from .minimax import ErrorExtrema, error_extrema, is_monotonic, theta_of
@@ -73,7 +74,7 @@ class FitResult:
         return asdict(self)
 
 
-def fit(method: str, n, epicenter: float = 0.6, **options) -> FitResult:
+def fit(method: str, n, epicenter: float = EPICENTER, **options) -> FitResult:
     r"""Fit ``method`` for exponent ``n`` and measure it on the epicenter $t^n \ge$ ``epicenter``.
 
     Methods with a free parameter (``scaled-schlick``'s ``a``, the ``k`` of ``pow2-schlick``

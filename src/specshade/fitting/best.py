@@ -23,6 +23,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from .._validation import short_repr, validate_epicenter, validate_exponent
+from ..defaults import EPICENTER
 from ..lobes._families import check_criterion_option
 from ..lobes.pow2_rational import DEGREES as RATIONAL_DEGREES
 from .families import measure_lobe
@@ -117,7 +118,7 @@ def candidates(
     max_divisions: int = 0,
     max_transcendentals: int = 0,
     criterion: str = "relative",
-    epicenter: float = 0.6,
+    epicenter: float = EPICENTER,
 ) -> list[tuple[str, dict]]:
     """``(method, options)`` of every candidate whose formula fits the budget.
 
@@ -208,7 +209,7 @@ def best(
     max_divisions: int = 0,
     max_transcendentals: int = 0,
     criterion: str = "relative",
-    epicenter: float = 0.6,
+    epicenter: float = EPICENTER,
 ) -> BestResult:
     r"""The most accurate lobe formula for exponent ``n`` within a budget of operations.
 

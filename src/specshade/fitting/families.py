@@ -47,6 +47,7 @@ import numpy as np
 from scipy import optimize
 
 from .._validation import validate_choice, validate_epicenter, validate_exponent
+from ..defaults import EPICENTER, MAX_SQUARINGS
 from ..lobes._families import CRITERIA
 from ..lobes._families import check_criterion_option as check_criterion
 from .family_forms import (  # noqa: F401 - the bases and the measurement: this module's too
@@ -73,7 +74,7 @@ __all__ = [
 ]
 
 FAMILIES = ("pow2-poly", "pow2-rational", "spherical-gaussian")
-SCALE_EPICENTER = 0.6
+SCALE_EPICENTER = EPICENTER
 # Denominators of pow2-rational stay at or above this on [0, 1]: no pole, no division by a
 # number float32 cannot hold well.
 DENOMINATOR_MIN = 1e-3
@@ -393,7 +394,6 @@ def check_degrees(family: str, degrees) -> tuple:
 
 
 RATIONAL_DEGREES = ((1, 1), (2, 1), (1, 2))
-MAX_SQUARINGS = 10
 
 
 def fit_family(
@@ -402,7 +402,7 @@ def fit_family(
     degrees=(),
     squarings: int = 0,
     criterion: str = "relative",
-    epicenter: float = 0.6,
+    epicenter: float = EPICENTER,
 ) -> FamilyFit:
     r"""The minimax member of ``family`` for ``n``, ``degrees``, ``squarings``, ``criterion``.
 

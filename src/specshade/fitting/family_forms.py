@@ -13,6 +13,7 @@ import numpy as np
 from scipy import optimize
 
 from .._validation import validate_exponent
+from ..defaults import EPICENTER
 from ..lobes._families import check_criterion_option as check_criterion
 
 _LIVE_LOBE = 1e-7
@@ -121,7 +122,7 @@ def family_lobe(family, degrees, squarings, coefficients, cut, x):
 # --------------------------------------------------------------------------- measurement
 
 
-def measurement_grid(n: float, criterion: str, epicenter: float = 0.6, points: int = 8193):
+def measurement_grid(n: float, criterion: str, epicenter: float = EPICENTER, points: int = 8193):
     """Cosines on which :func:`measure_lobe` looks for the largest error: the epicenter
     (relative), or all of [0, 1] with most points where the lobe lives (absolute)."""
     if criterion == "relative":
@@ -132,7 +133,7 @@ def measurement_grid(n: float, criterion: str, epicenter: float = 0.6, points: i
     return np.unique(np.concatenate([dense, np.linspace(0.0, 1.0, points // 4)]))
 
 
-def measure_lobe(lobe, n, criterion: str = "relative", epicenter: float = 0.6) -> float:
+def measure_lobe(lobe, n, criterion: str = "relative", epicenter: float = EPICENTER) -> float:
     r"""The largest error of ``lobe(t)`` (float64 in, float64 out) against $t^n$.
 
     ``"relative"``: $\max |f/t^n - 1|$ on $t \in [y_e^{1/n}, 1]$; ``"absolute"``:

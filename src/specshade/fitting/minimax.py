@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import optimize
 
+from ..defaults import EPICENTER
 from ..lobes._base import Prepared
 
 GRID_POINTS = 2049
@@ -86,7 +87,7 @@ def _refine(prepared, n, sign, t_grid, values, index):
     return max(best, 0.0) + 0.0, best_t  # + 0.0 turns -0.0 into 0.0
 
 
-def error_extrema(prepared: Prepared, n: float, epicenter: float = 0.6) -> ErrorExtrema:
+def error_extrema(prepared: Prepared, n: float, epicenter: float = EPICENTER) -> ErrorExtrema:
     """Largest over- and undershoot of the relative error on $t \\in [y_e^{1/n}, 1]$.
 
     Each is found on a grid of 2049 cosines and refined by a bounded search between the
@@ -123,7 +124,7 @@ def error_extrema(prepared: Prepared, n: float, epicenter: float = 0.6) -> Error
     return ErrorExtrema(over, over_t, under, under_t)
 
 
-def monotonicity_grid(n: float, epicenter: float = 0.6) -> np.ndarray:
+def monotonicity_grid(n: float, epicenter: float = EPICENTER) -> np.ndarray:
     """Cosines on which monotonicity is checked: all of [0, 1], dense where the lobe lives."""
     uniform = np.linspace(0.0, 1.0, 20001)
     lobe = 1.0 - np.geomspace(1e-9, 1.0, 20001) * (1.0 - 1e-6 ** (1.0 / n))
@@ -160,7 +161,7 @@ def is_monotonic(prepared: Prepared, n: float, tolerance: float = 1e-12) -> bool
     return bool(np.all(np.isfinite(f)) and np.all(np.diff(f) >= -tolerance))
 
 
-def solve_minimax(make_prepared, n: float, guess: float, epicenter: float = 0.6):
+def solve_minimax(make_prepared, n: float, guess: float, epicenter: float = EPICENTER):
     """The minimax value of a free parameter that lowers the lobe as it grows.
 
     ``make_prepared(p)`` returns the method prepared with parameter ``p``. Returns

@@ -38,8 +38,10 @@ from functools import lru_cache
 import numpy as np
 from numpy.polynomial import chebyshev as cheb
 
+from ..defaults import TABLE_N
+
 PARAMETER_FIT_DEGREE = 3
-TABLE_EXPONENTS = np.arange(1.0, 257.0)
+TABLE_EXPONENTS = np.asarray(TABLE_N, dtype=np.float64)
 # Exponents past the tables where the cubic in 1/n is checked against fits made on demand.
 EXTRAPOLATION_EXPONENTS = (300.0, 384.0, 512.0, 640.0, 768.0, 896.0, 1024.0)
 

@@ -15,13 +15,13 @@ from importlib import resources
 from pathlib import Path
 
 from .._files import write_json
+from ..defaults import EPICENTER, TABLE_MAX_SQUARINGS, TABLE_N
 from ..lobes._base import frozen_value, thawed_value
 from ..lobes._forms import fitted_form
 from .minimax import solve_minimax
 
-TABLE_N = tuple(range(1, 257))
-TABLE_SQUARINGS = tuple(range(0, 6))
-TABLE_EPICENTER = 0.6
+TABLE_SQUARINGS = tuple(range(TABLE_MAX_SQUARINGS + 1))
+TABLE_EPICENTER = EPICENTER
 FITTED_METHODS = ("scaled-schlick", "pow2-schlick", "pow2-linear")
 TABLE_FILE = "tables.json"
 

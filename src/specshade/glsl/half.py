@@ -58,6 +58,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..codegen.evaluate import evaluate
+from ..defaults import EPICENTER
 from .export import cross_form, glsl_graph
 
 __all__ = [
@@ -172,7 +173,7 @@ def fp16_max_relative_error(
     one_minus_t: str = "direct",
     inputs: str = "vectors",
     samples: int = 4097,
-    epicenter: float = 0.6,
+    epicenter: float = EPICENTER,
     **options,
 ) -> float:
     r"""Largest $|f_{16}(\theta)/\cos^n\theta - 1|$ on the epicenter $\cos^n\theta \ge$ 0.6."""

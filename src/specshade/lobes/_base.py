@@ -9,6 +9,8 @@ from typing import Any
 
 import numpy as np
 
+from ..defaults import N_RANGE
+
 
 def frozen_value(value):
     """``value`` made immutable: lists and tuples become tuples of frozen values, dicts
@@ -149,6 +151,6 @@ class LobeMethod:
     prepare: Callable[..., Prepared]
     description: str
     free_parameter: str | None = None
-    n_range: tuple[float, float] = (1.0, 1024.0)
+    n_range: tuple[float, float] = N_RANGE
     notes: str = field(default="")
     runtime: Callable[..., RuntimeForm] | None = None

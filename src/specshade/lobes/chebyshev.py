@@ -27,6 +27,7 @@ import numpy as np
 from numpy.polynomial import chebyshev as cheb
 
 from .._ops import where_less
+from ..defaults import N_RANGE
 from ._base import LobeMethod, Prepared, RuntimeForm
 from ._forms import check_integer_option, check_positive_float, clip_unit, horner
 
@@ -85,7 +86,7 @@ def _checked(degree, cutoff) -> tuple:
 
 
 # Run-time n: the coefficients as Chebyshev series in 1/n.
-RUNTIME_N_RANGE = (1.0, 1024.0)
+RUNTIME_N_RANGE = N_RANGE
 CHEBYSHEV_TARGET = 1e-5
 CHEBYSHEV_MAX_FIT_DEGREE = 16
 # The lobe is compared on this many exponents (log-spaced over [1, 1024]) and cosines.

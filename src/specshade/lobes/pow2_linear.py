@@ -18,6 +18,7 @@ Lyon (1993), Apple Technical Report #43; the fitted slope is specshade's own.
 
 from __future__ import annotations
 
+from ..defaults import EPICENTER
 from ._base import LobeMethod, Prepared
 from ._forms import fitted_form
 from .pow2_schlick import DEFAULT_MAX_SQUARINGS, DEFAULT_TARGET_ERROR, prepare_pow2, runtime_pow2
@@ -29,7 +30,7 @@ def _prepare(
     k: float | None = None,
     target_error: float = DEFAULT_TARGET_ERROR,
     max_squarings: int = 5,
-    epicenter: float = 0.6,
+    epicenter: float = EPICENTER,
 ) -> Prepared:
     k, j = prepare_pow2("pow2-linear", n, k, squarings, target_error, max_squarings, epicenter)
     return fitted_form("pow2-linear", k, j)
@@ -40,7 +41,7 @@ def _runtime(
     k=None,
     target_error=DEFAULT_TARGET_ERROR,
     max_squarings=DEFAULT_MAX_SQUARINGS,
-    epicenter=0.6,
+    epicenter=EPICENTER,
 ):
     return runtime_pow2("pow2-linear", squarings, k, target_error, max_squarings, epicenter)
 

@@ -52,6 +52,7 @@ degree 1; the polynomial base and its minimax fit are specshade's own.
 
 from __future__ import annotations
 
+from ..defaults import EPICENTER, MAX_SQUARINGS
 from ._base import LobeMethod, Prepared, RuntimeForm
 from ._families import (
     check_family_options,
@@ -61,7 +62,6 @@ from ._families import (
 from ._forms import check_integer_option, squaring_floor
 
 MAX_DEGREE = 4
-MAX_SQUARINGS = 10
 
 
 def default_squarings(degree: int, criterion: str) -> int:
@@ -80,7 +80,7 @@ def _prepare(
     degree: int = 3,
     squarings: int | None = None,
     criterion: str = "relative",
-    epicenter: float = 0.6,
+    epicenter: float = EPICENTER,
 ) -> Prepared:
     from ..fitting.family_tables import fitted_family
 
@@ -111,7 +111,7 @@ def _runtime(
     degree: int = 3,
     squarings: int | None = None,
     criterion: str = "relative",
-    epicenter: float = 0.6,
+    epicenter: float = EPICENTER,
 ) -> RuntimeForm:
     from ..fitting.family_tables import (
         check_runtime_epicenter,

@@ -33,12 +33,12 @@ Schlick (1994); the source paper's formula (4), reconstructed, which it generali
 
 from __future__ import annotations
 
+from ..defaults import EPICENTER, MAX_SQUARINGS
 from ._base import LobeMethod, Prepared
 from ._families import check_family_options, high_first, pow2_rational_form
 from ._forms import check_integer_option, squaring_floor
 
 DEGREES = ((1, 1), (2, 1), (1, 2))
-MAX_SQUARINGS = 10
 
 
 def _prepare(
@@ -47,7 +47,7 @@ def _prepare(
     denominator_degree: int = 1,
     squarings: int | None = None,
     criterion: str = "relative",
-    epicenter: float = 0.6,
+    epicenter: float = EPICENTER,
 ) -> Prepared:
     from ..fitting.family_tables import fitted_family
 

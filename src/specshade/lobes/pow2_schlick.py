@@ -33,6 +33,7 @@ The source paper, formula (4), reconstructed; Schlick (1994).
 from __future__ import annotations
 
 from .._validation import validate_epicenter
+from ..defaults import EPICENTER, MAX_SQUARINGS, TABLE_MAX_SQUARINGS
 from ._base import LobeMethod, Prepared, RuntimeForm
 from ._forms import (
     FITTED_FORMS,
@@ -43,16 +44,15 @@ from ._forms import (
 )
 from .scaled_schlick import check_runtime_fit
 
-MAX_SQUARINGS = 10
 DEFAULT_TARGET_ERROR = 1.0 / 255.0
-DEFAULT_MAX_SQUARINGS = 5
+DEFAULT_MAX_SQUARINGS = TABLE_MAX_SQUARINGS
 # The number of squarings when n is a run-time value: it is the shape of the code, and a
 # branch on n would diverge between pixels of different materials. 3 is the largest j that
 # the policy picks for n <= 256 (every larger n meets the 1/255 target with it); its cost is
 # a larger error at small n (2.0 % at n = 1, where j = 0 would be exact).
 RUNTIME_SQUARINGS = 3
 # The shipped tables hold j = 0..5; the run-time functions of n are fitted to them.
-RUNTIME_MAX_SQUARINGS = 5
+RUNTIME_MAX_SQUARINGS = TABLE_MAX_SQUARINGS
 
 
 def prepare_pow2(name, n, k, squarings, target_error, max_squarings, epicenter):
@@ -104,7 +104,7 @@ def _runtime(
     k=None,
     target_error=DEFAULT_TARGET_ERROR,
     max_squarings=DEFAULT_MAX_SQUARINGS,
-    epicenter=0.6,
+    epicenter=EPICENTER,
 ) -> RuntimeForm:
     return runtime_pow2("pow2-schlick", squarings, k, target_error, max_squarings, epicenter)
 
@@ -115,7 +115,7 @@ def _prepare(
     k: float | None = None,
     target_error: float = DEFAULT_TARGET_ERROR,
     max_squarings: int = DEFAULT_MAX_SQUARINGS,
-    epicenter: float = 0.6,
+    epicenter: float = EPICENTER,
 ) -> Prepared:
     k, j = prepare_pow2("pow2-schlick", n, k, squarings, target_error, max_squarings, epicenter)
     return fitted_form("pow2-schlick", k, j)

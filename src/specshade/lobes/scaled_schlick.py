@@ -23,6 +23,7 @@ The source paper, formula (3); Schlick (1994).
 from __future__ import annotations
 
 from .._validation import validate_epicenter
+from ..defaults import EPICENTER
 from ._base import LobeMethod, Prepared, RuntimeForm
 from ._forms import (
     check_lobe_parameter,
@@ -32,7 +33,7 @@ from ._forms import (
 )
 
 
-def _prepare(n: float, a: float | None = None, epicenter: float = 0.6) -> Prepared:
+def _prepare(n: float, a: float | None = None, epicenter: float = EPICENTER) -> Prepared:
     epicenter = validate_epicenter(epicenter)
     if a is None:
         from ..fitting.tables import fitted_parameter
@@ -56,10 +57,10 @@ def check_runtime_fit(name: str, fixed: str, value, epicenter) -> None:
         )
 
 
-RUNTIME_EPICENTER = 0.6
+RUNTIME_EPICENTER = EPICENTER
 
 
-def _runtime(a: float | None = None, epicenter: float = 0.6) -> RuntimeForm:
+def _runtime(a: float | None = None, epicenter: float = EPICENTER) -> RuntimeForm:
     from ..fitting.runtime import parameter_fit, parameter_notes, runtime_parameter
 
     check_runtime_fit("scaled-schlick", "a", a, epicenter)

@@ -35,6 +35,7 @@ B. Karis, "Physically Based Shading on Mobile", Unreal Engine blog, 2014.
 
 from __future__ import annotations
 
+from ..defaults import EPICENTER
 from ._base import LobeMethod, Prepared, RuntimeForm
 from ._families import (
     check_family_options,
@@ -49,7 +50,7 @@ def _prepare(
     n: float,
     rate: float | None = None,
     criterion: str = "relative",
-    epicenter: float = 0.6,
+    epicenter: float = EPICENTER,
 ) -> Prepared:
     from ..fitting.family_tables import fitted_family
 
@@ -66,7 +67,7 @@ def _prepare(
 
 
 def _runtime(
-    rate: float | None = None, criterion: str = "relative", epicenter: float = 0.6
+    rate: float | None = None, criterion: str = "relative", epicenter: float = EPICENTER
 ) -> RuntimeForm:
     from ..fitting.family_tables import (
         check_runtime_epicenter,

@@ -12,11 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validation import validate_exponent
+from .._validation import N_MAX, N_MIN, validate_exponent
 from .camera import as_vector
-
-N_MIN = 1.0
-N_MAX = 1024.0
 
 
 def color_vector(value, what: str) -> tuple:

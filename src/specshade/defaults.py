@@ -1,0 +1,22 @@
+"""The facts that many parts of specshade share, each written once.
+
+Examples
+--------
+>>> EPICENTER, N_RANGE, TABLE_N[0], TABLE_N[-1], MAX_SQUARINGS, TABLE_MAX_SQUARINGS
+(0.6, (1.0, 1024.0), 1, 256, 10, 5)
+"""
+
+from __future__ import annotations
+
+# The default lower end y_e of the epicenter t^n >= y_e: the paper's choice, just below the
+# inflection point's ordinate ((n-1)/n)^(n/2), which tends to e^(-1/2) = 0.607.
+EPICENTER = 0.6
+# The exponents every method accepts (lut: its table's range, [1, 256]).
+N_RANGE = (1.0, 1024.0)
+# The exponents of the shipped tables of the paper's fitted methods: the paper's range.
+TABLE_N = tuple(range(1, 257))
+# The most squarings an option accepts (2^10 = 1024, the largest n).
+MAX_SQUARINGS = 10
+# The most squarings of the shipped tables and of the policy for j (2^5 = 32, the paper's
+# max(a) for n <= 256).
+TABLE_MAX_SQUARINGS = 5
