@@ -447,6 +447,15 @@ _GLSL_SHADER = {
 _SPIRV_TARGETS = {"330": [("-G", "opengl4.5")], "450": [("-V", "vulkan1.0"), ("-G", "opengl4.5")]}
 
 
+def _hlsl_to_spirv(name: str, directory) -> None:
+    """Compile the HLSL file ``name`` (entry point ``main``, fragment stage) to SPIR-V with
+    glslang's HLSL front end, and validate it with spirv-val."""
+    spirv = name.rsplit(".", 1)[0] + ".spv"
+    _run(["glslangValidator", "-D", "-V", "-e", "main", "-S", "frag", "-o", spirv, name],
+         directory)  # fmt: skip
+    _run(["spirv-val", spirv], directory)
+
+
 def _run(command, cwd):
     run = subprocess.run(command, cwd=cwd, capture_output=True, text=True)
     assert run.returncode == 0, f"{' '.join(command)}\n{run.stdout[-4000:]}{run.stderr[-2000:]}"
@@ -510,22 +519,7 @@ def test_hlsl_compiles_to_valid_spirv(version, fma, tmp_path):
         f"0.0f, 0.0f, 1.0f);\n}}\n"
     )
     (tmp_path / "lobes.hlsl").write_text("\n".join(functions) + main)
-    _run(
-        [
-            "glslangValidator",
-            "-D",
-            "-V",
-            "-e",
-            "main",
-            "-S",
-            "frag",
-            "-o",
-            "lobes.spv",
-            "lobes.hlsl",
-        ],
-        tmp_path,
-    )
-    _run(["spirv-val", "lobes.spv"], tmp_path)
+    _hlsl_to_spirv("lobes.hlsl", tmp_path)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -767,22 +761,7 @@ def test_a_new_formula_compiles_everywhere(toy_method, tmp_path):
             "\nfloat4 main(float t : TEXCOORD0) : SV_Target { return spec_lobe(t); }\n"
         )
         (tmp_path / "toy.hlsl").write_text(hlsl)
-        _run(
-            [
-                "glslangValidator",
-                "-D",
-                "-V",
-                "-e",
-                "main",
-                "-S",
-                "frag",
-                "-o",
-                "toy.spv",
-                "toy.hlsl",
-            ],
-            tmp_path,
-        )
-        _run(["spirv-val", "toy.spv"], tmp_path)
+        _hlsl_to_spirv("toy.hlsl", tmp_path)
     if _has("g++"):
         path = tmp_path / "toy.metal.cpp"
         path.write_text(METAL_STAND_INS + sources[("metal", None)])
@@ -868,22 +847,7 @@ def test_every_operation_compiles_in_every_language(tmp_path):
             sources[("hlsl", "6_0")]
             + ("\nfloat4 main(float t : TEXCOORD0) : SV_Target { return spec_lobe(t); }\n")
         )
-        _run(
-            [
-                "glslangValidator",
-                "-D",
-                "-V",
-                "-e",
-                "main",
-                "-S",
-                "frag",
-                "-o",
-                "every.spv",
-                "every.hlsl",
-            ],
-            tmp_path,
-        )
-        _run(["spirv-val", "every.spv"], tmp_path)
+        _hlsl_to_spirv("every.hlsl", tmp_path)
     if _has("g++"):
         metal = _build(
             [sources[("metal", None)]],

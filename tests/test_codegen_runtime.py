@@ -27,6 +27,7 @@ from test_codegen import (
     WGSL_ROUNDING_SLACK,
     _agreement,
     _has,
+    _hlsl_to_spirv,
     _renamed,
     _run,
     cosines,
@@ -352,22 +353,7 @@ def test_runtime_hlsl_compiles_to_valid_spirv(tmp_path):
         f"    return float4({total}, 0.0f, 0.0f, 1.0f);\n}}\n"
     )
     (tmp_path / "runtime.hlsl").write_text("\n".join(functions) + main)
-    _run(
-        [
-            "glslangValidator",
-            "-D",
-            "-V",
-            "-e",
-            "main",
-            "-S",
-            "frag",
-            "-o",
-            "runtime.spv",
-            "runtime.hlsl",
-        ],
-        tmp_path,
-    )
-    _run(["spirv-val", "runtime.spv"], tmp_path)
+    _hlsl_to_spirv("runtime.hlsl", tmp_path)
 
 
 _WGSL_PAIR_MAIN = """
