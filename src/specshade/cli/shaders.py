@@ -42,20 +42,26 @@ def shader_arguments(language, version, method_name, n_text, uniform, option_pai
     return record, n, options
 
 
-@click.command("glsl")
-@click.option("--method", "method_name", required=True, metavar="M", help="A method name.")
-@click.option(
+# The options that choose what both commands print: the method, and a fixed or run-time n.
+_method_option = click.option(
+    "--method", "method_name", required=True, metavar="M", help="A method name."
+)
+_n_option = click.option(
     "--n",
     "n_text",
     default=None,
     metavar="N",
     help="The exponent to bake in (not with --uniform).",
 )
-@click.option(
-    "--uniform",
-    is_flag=True,
-    help="A variant spec_lobe(float t, float n) that takes n at run time.",
+_uniform_option = click.option(
+    "--uniform", is_flag=True, help="spec_lobe(t, n): the exponent a run-time argument."
 )
+
+
+@click.command("glsl")
+@_method_option
+@_n_option
+@_uniform_option
 @click.option(
     "--precision",
     type=click.Choice(["highp", "mediump"]),
@@ -144,17 +150,9 @@ def glsl_command(
     help="three: an onBeforeCompile patch of three.js's MeshPhongMaterial "
     "(JavaScript), instead of --lang.",
 )
-@click.option("--method", "method_name", required=True, metavar="M", help="A method name.")
-@click.option(
-    "--n",
-    "n_text",
-    default=None,
-    metavar="N",
-    help="The exponent to bake in (not with --uniform).",
-)
-@click.option(
-    "--uniform", is_flag=True, help="spec_lobe(t, n) with the exponent a run-time argument."
-)
+@_method_option
+@_n_option
+@_uniform_option
 @click.option(
     "--version",
     "version",
