@@ -46,6 +46,7 @@ import numpy as np
 
 from .._files import write_text
 from .._ops import COUNT_KEYS
+from ..defaults import EPICENTER
 from ..lobes import get_method, method_names
 
 __all__ = [
@@ -385,7 +386,7 @@ def explorer_data(methods=None, scenes=("teapot", "spheres")) -> dict:
         "scene_names": list(scenes) + ["plot"],
         "n_grid": list(EXPLORER_N),
         "plot_samples": PLOT_SAMPLES,
-        "epicenter": 0.6,
+        "epicenter": EPICENTER,
         "shaders": shader_parts(),
         "defaults": {
             "method": "pow2-schlick",

@@ -21,7 +21,13 @@ from __future__ import annotations
 from ..defaults import EPICENTER
 from ._base import LobeMethod, Prepared
 from ._forms import fitted_form
-from .pow2_schlick import DEFAULT_MAX_SQUARINGS, DEFAULT_TARGET_ERROR, prepare_pow2, runtime_pow2
+from .pow2_schlick import (
+    DEFAULT_MAX_SQUARINGS,
+    DEFAULT_TARGET_ERROR,
+    POW2_OPTIONS,
+    prepare_pow2,
+    runtime_pow2,
+)
 
 
 def _prepare(
@@ -51,13 +57,7 @@ METHOD = LobeMethod(
     formula=r"\max(0, 1 - k(1 - t))^{2^j},\ k = k^*(n, j)",
     reference="Lyon (1993) with a minimax-fitted slope (specshade)",
     monotonic=True,
-    options={
-        "squarings": None,
-        "k": None,
-        "target_error": DEFAULT_TARGET_ERROR,
-        "max_squarings": 5,
-        "epicenter": 0.6,
-    },
+    options=dict(POW2_OPTIONS),
     prepare=_prepare,
     description="Lyon's shape with a fitted slope: max(0, 1 - k(1-t))^(2^j), no division",
     free_parameter="k",

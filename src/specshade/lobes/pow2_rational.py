@@ -97,7 +97,7 @@ METHOD = LobeMethod(
         "denominator_degree": 1,
         "squarings": None,
         "criterion": "relative",
-        "epicenter": 0.6,
+        "epicenter": EPICENTER,
     },
     prepare=_prepare,
     description="(p(1-t)/q(1-t))^(2^j), p/q a fitted rational of degrees (1,1), (2,1), (1,2)",

@@ -73,6 +73,16 @@ def prepare_pow2(name, n, k, squarings, target_error, max_squarings, epicenter):
     return k, squarings
 
 
+# The options of pow2-schlick and pow2-linear, and their defaults (squarings None: the policy).
+POW2_OPTIONS = {
+    "squarings": None,
+    "k": None,
+    "target_error": DEFAULT_TARGET_ERROR,
+    "max_squarings": DEFAULT_MAX_SQUARINGS,
+    "epicenter": EPICENTER,
+}
+
+
 def runtime_pow2(name, squarings, k, target_error, max_squarings, epicenter):
     """Shared run-time-``n`` form of ``pow2-schlick`` and ``pow2-linear``: ``j`` fixed by
     ``squarings``, ``k`` a function of ``n`` fitted to the tables."""
@@ -127,13 +137,7 @@ METHOD = LobeMethod(
     reference="the source paper's formula (4), reconstructed: Schlick's lobe raised to a "
     "power of two by squarings",
     monotonic=True,
-    options={
-        "squarings": None,
-        "k": None,
-        "target_error": DEFAULT_TARGET_ERROR,
-        "max_squarings": 5,
-        "epicenter": 0.6,
-    },
+    options=dict(POW2_OPTIONS),
     prepare=_prepare,
     description="formula (4): (t/(k - k t + t))^(2^j), j squarings, minimax-fitted k",
     free_parameter="k",

@@ -78,7 +78,7 @@ METHOD = LobeMethod(
     formula=r"t / (a - a t + t),\ a = a^*(n)\ \text{(minimax on the epicenter)}",
     reference="the source paper's formula (3), reconstructed: Schlick's lobe with a fitted a",
     monotonic=True,
-    options={"a": None, "epicenter": 0.6},
+    options={"a": None, "epicenter": EPICENTER},
     prepare=_prepare,
     description="formula (3): Schlick's lobe t/(a - a t + t) with a minimax-fitted a",
     free_parameter="a",

@@ -94,7 +94,7 @@ METHOD = LobeMethod(
     reference="Lagarde (2012); Karis (2014), Unreal Engine's mobile PhongApprox; "
     "lambda minimax-fitted (specshade)",
     monotonic=True,
-    options={"rate": None, "criterion": "relative", "epicenter": 0.6},
+    options={"rate": None, "criterion": "relative", "epicenter": EPICENTER},
     prepare=_prepare,
     description="exp2(lambda (t - 1)), lambda fitted: one multiplication, one exp2",
     free_parameter="rate",
