@@ -283,25 +283,37 @@ def test_constants_read_back_as_the_same_float32():
 # C and C++.
 
 
-def _c_dispatcher(count: int) -> str:
+_INPUTS = ("t", "n")
+
+
+def _c_dispatcher(count: int, arity: int = 1) -> str:
+    """``evaluate_lobe(which, t[, n], out, count)``: lobe ``which`` of ``lobe_0``... on each
+    value (``arity`` 2: a run-time exponent per value too)."""
     entries = ", ".join(f"lobe_{k}" for k in range(count))
+    names = _INPUTS[:arity]
+    types = ", ".join(["float"] * arity)
+    arrays = "".join(f"const float *{name}, " for name in names)
+    values = ", ".join(f"{name}[i]" for name in names)
     return textwrap.dedent(f"""
-        typedef float (*specshade_lobe)(float);
+        typedef float (*specshade_lobe)({types});
         static const specshade_lobe lobes[] = {{{entries}}};
         #ifdef __cplusplus
         extern "C"
         #endif
-        void evaluate_lobe(int which, const float *t, float *out, long count)
+        void evaluate_lobe(int which, {arrays}float *out, long count)
         {{
             for (long i = 0; i < count; ++i)
-                out[i] = lobes[which](t[i]);
+                out[i] = lobes[which]({values});
         }}
         """)
 
 
-def _build(sources: list[str], compiler: list[str], suffix: str, directory, prelude=""):
+def _build(sources: list[str], compiler: list[str], suffix: str, directory, prelude="",
+           arity: int = 1):  # fmt: skip
+    """Compile ``sources`` (each a ``spec_lobe``) into one library; returns ``call(which,
+    t[, n])``, the float32 values of lobe ``which``."""
     text = prelude + "\n".join(_renamed(s, k) for k, s in enumerate(sources))
-    text += _c_dispatcher(len(sources))
+    text += _c_dispatcher(len(sources), arity)
     path = directory / f"lobes{suffix}"
     path.write_text(text)
     library = directory / f"lobes{suffix}.so"
@@ -312,12 +324,14 @@ def _build(sources: list[str], compiler: list[str], suffix: str, directory, prel
     )
     assert run.returncode == 0, run.stderr[-4000:]
     loaded = ctypes.CDLL(str(library))
-    loaded.evaluate_lobe.argtypes = [ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_long]
+    loaded.evaluate_lobe.argtypes = (
+        [ctypes.c_int] + [ctypes.c_void_p] * (arity + 1) + [ctypes.c_long]
+    )
 
-    def call(which: int, t: np.ndarray) -> np.ndarray:
-        t = np.ascontiguousarray(t, dtype=np.float32)
-        out = np.empty_like(t)
-        loaded.evaluate_lobe(which, t.ctypes.data, out.ctypes.data, t.size)
+    def call(which: int, *inputs) -> np.ndarray:
+        arrays = [np.ascontiguousarray(a, dtype=np.float32) for a in inputs]
+        out = np.empty_like(arrays[0])
+        loaded.evaluate_lobe(which, *(a.ctypes.data for a in arrays), out.ctypes.data, out.size)
         return out
 
     return call

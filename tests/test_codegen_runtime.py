@@ -21,11 +21,11 @@ from specshade.codegen.trace import TRANSCENDENTAL
 from specshade.lobes import LobeMethod, Prepared, RuntimeForm
 from test_codegen import (
     _GLSL_SHADER,
-    C_FLAGS,
     C_LIBRARY_ULPS,
     METAL_STAND_INS,
     WGSL_ROUNDING_SLACK,
     _agreement,
+    _build,
     _has,
     _hlsl_to_spirv,
     _renamed,
@@ -189,48 +189,9 @@ def test_runtime_refusals_name_the_option():
 # Compiled.
 
 
-def _c_pair_dispatcher(count: int) -> str:
-    entries = ", ".join(f"lobe_{k}" for k in range(count))
-    return f"""
-typedef float (*specshade_lobe)(float, float);
-static const specshade_lobe lobes[] = {{{entries}}};
-#ifdef __cplusplus
-extern "C"
-#endif
-void evaluate_lobe(int which, const float *t, const float *n, float *out, long count)
-{{
-    for (long i = 0; i < count; ++i)
-        out[i] = lobes[which](t[i], n[i]);
-}}
-"""
-
-
 def _build_pairs(sources, compiler, suffix, directory, prelude=""):
-    import ctypes
-    import subprocess
-
-    text = prelude + "\n".join(_renamed(s, k) for k, s in enumerate(sources))
-    text += _c_pair_dispatcher(len(sources))
-    path = directory / f"runtime{suffix}"
-    path.write_text(text)
-    library = directory / f"runtime{suffix}.so"
-    run = subprocess.run(
-        [*compiler, *C_FLAGS, "-shared", "-fPIC", "-o", str(library), str(path), "-lm"],
-        capture_output=True,
-        text=True,
-    )
-    assert run.returncode == 0, run.stderr[-4000:]
-    loaded = ctypes.CDLL(str(library))
-    loaded.evaluate_lobe.argtypes = [ctypes.c_int] + [ctypes.c_void_p] * 3 + [ctypes.c_long]
-
-    def call(which, t, n):
-        t = np.ascontiguousarray(t, dtype=np.float32)
-        n = np.ascontiguousarray(n, dtype=np.float32)
-        out = np.empty_like(t)
-        loaded.evaluate_lobe(which, t.ctypes.data, n.ctypes.data, out.ctypes.data, t.size)
-        return out
-
-    return call
+    """The library of ``sources`` taking ``(t, n)`` pairs (see ``test_codegen._build``)."""
+    return _build(sources, compiler, suffix, directory, prelude, arity=2)
 
 
 def _check(graph, got, expected, t, n) -> str:
