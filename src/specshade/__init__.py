@@ -11,7 +11,7 @@ from ._version import __version__
 from .analysis import inflection_point, operation_counts
 from .codegen import shader_source
 from .fitting import FitResult, fit
-from .fitting.best import BestResult, best
+from .fitting.best import BestResult, best, best_choice
 from .lobes import METHODS, LobeMethod, canonical_name, get_method, method_names, specular
 
 __all__ = [
@@ -21,6 +21,7 @@ __all__ = [
     "LobeMethod",
     "METHODS",
     "best",
+    "best_choice",
     "canonical_name",
     "fit",
     "inflection_point",

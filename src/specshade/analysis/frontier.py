@@ -15,42 +15,195 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..defaults import EPICENTER
 from ..fitting.best import _measure
+from ..lobes.pow2_rational import DEGREES as RATIONAL_DEGREES
 
-__all__ = ["FAMILY_GROUPS", "frontier", "target_sweep"]
-
-
-# Each group: (label, method, options(m, j, criterion) for j squarings within m
-# multiplications, or None where none fits).
-def _poly(m, j, criterion):
-    d = min(4, m - j)
-    return None if d < 1 else {"degree": d, "squarings": j, "criterion": criterion}
-
-
-def _rational(m, j, criterion):
-    fits = [pq for pq in ((2, 1), (1, 2), (1, 1)) if sum(pq) + j <= m]
-    if not fits:
-        return None
-    p, q = fits[0]
-    return {"numerator_degree": p, "denominator_degree": q, "squarings": j, "criterion": criterion}
+__all__ = [
+    "FAMILY_GROUPS",
+    "best_per_budget",
+    "extra_cost",
+    "figure_family_frontier",
+    "frontier",
+    "frontier_grid",
+    "measure_candidate",
+    "target_sweep",
+]
 
 
-def _paper(m, j, criterion):
-    return {"squarings": j} if 1 + j <= m and j <= 5 else None
+# Every formula of each method within the largest budget, as options for one criterion: the
+# families take the criterion as an option; the other methods have one fit, measured under
+# both criteria.
+def _poly(criterion, most):
+    return [
+        {"degree": d, "squarings": j, "criterion": criterion}
+        for j in range(most)
+        for d in range(1, 5)
+        if d + j <= most
+    ]
+
+
+def _rational(criterion, most):
+    return [
+        {"numerator_degree": p, "denominator_degree": q, "squarings": j, "criterion": criterion}
+        for j in range(most)
+        for p, q in RATIONAL_DEGREES
+        if p + q + j <= most
+    ]
+
+
+def _squarings(criterion, most):
+    return [{"squarings": j} for j in range(min(most, MAX_PAPER_SQUARINGS + 1))]
+
+
+def _one(criterion, most):
+    return [{}]
 
 
 FAMILY_GROUPS = (
-    ("pow2-poly", "pow2-poly", _poly),
-    ("pow2-rational (1 div)", "pow2-rational", _rational),
-    ("pow2-schlick (paper, 1 div)", "pow2-schlick", _paper),
-    ("pow2-linear", "pow2-linear", _paper),
+    # (label, method, candidates(criterion, most), the method takes a criterion, of the paper)
+    ("pow2-poly", "pow2-poly", _poly, True, False),
+    ("pow2-rational", "pow2-rational", _rational, True, False),
+    ("spherical-gaussian", "spherical-gaussian", lambda c, m: [{"criterion": c}], True, False),
+    ("pow2-linear", "pow2-linear", _squarings, False, False),
+    ("chebyshev", "chebyshev", lambda c, m: [{"degree": d} for d in range(1, m)], False, False),
+    ("schlick", "schlick", _one, False, True),
+    ("scaled-schlick (formula 3)", "scaled-schlick", _one, False, True),
+    ("pow2-schlick (formula 4)", "pow2-schlick", _squarings, False, True),
+    ("lyon", "lyon", _squarings, False, True),
+    ("taylor", "taylor", lambda c, m: [{"terms": k} for k in range(2, 6)], False, True),
+    ("power-angle", "power-angle", _squarings, False, True),
+    ("kuijk-blake", "kuijk-blake", _one, False, True),
+    ("lut", "lut", _one, False, True),
 )
+MAX_PAPER_SQUARINGS = 5
+FRONTIER_MULTIPLICATIONS = 6
+FRONTIER_EXPONENTS = (16, 64, 256, 1024)
 
 
-def frontier(n: float, criterion: str = "relative", max_multiplications: int = 6) -> list:
-    """Rows ``{"family", "multiplications", "error", "options"}``: the best of each family
-    within ``m`` multiplications, ``m = 1..max_multiplications``; plus ``spherical-gaussian``
-    (one multiplication and one ``exp2``) as its own row.
+def measure_candidate(method: str, n: float, options: dict) -> dict | None:
+    """The errors and operation counts of one formula: ``{"relative", "absolute",
+    "counts"}`` (errors in float64, :func:`specshade.fitting.families.measure_lobe`; counts
+    by :func:`specshade.operation_counts`), or ``None`` where the method refuses ``n`` or
+    the options.
+
+    Examples
+    --------
+    >>> measure_candidate("pow2-linear", 16.0, {"squarings": 4})["counts"]["multiplications"]
+    5
+    """
+    from .opcount import operation_counts
+
+    try:
+        counts = operation_counts(method, n, **options)
+        relative, absolute = _measure(method, float(n), dict(options), EPICENTER)
+    except ValueError:
+        return None
+    return {"relative": relative, "absolute": absolute, "counts": counts}
+
+
+def extra_cost(counts: dict) -> str:
+    """What a formula needs besides multiplications and additions, in words.
+
+    Examples
+    --------
+    >>> extra_cost({"multiplications": 2, "divisions": 1}), extra_cost({})
+    (' (1 div)', '')
+    """
+    parts = [
+        f"{counts[key]} {word}"
+        for key, word in (
+            ("divisions", "div"),
+            ("transcendentals", "transc."),
+            ("lookups", "lookup"),
+        )
+        if counts.get(key)
+    ]
+    return f" ({', '.join(parts)})" if parts else ""
+
+
+def _group_tasks(n, criteria, most):
+    """``(group index, criterion or None, (method, n, options))`` of every candidate."""
+    tasks = []
+    for index, (_, method, candidates, takes_criterion, _) in enumerate(FAMILY_GROUPS):
+        for criterion in criteria if takes_criterion else (None,):
+            for options in candidates(criterion or "relative", most):
+                tasks.append((index, criterion, (method, float(n), options)))
+    return tasks
+
+
+def frontier_grid(
+    exponents=FRONTIER_EXPONENTS,
+    criteria=("relative", "absolute"),
+    max_multiplications: int = FRONTIER_MULTIPLICATIONS,
+    cache=None,
+    jobs: int | None = 1,
+) -> dict:
+    """:func:`frontier` for every exponent and criterion, every formula measured once, the
+    independent measurements spread over ``jobs`` processes and kept in ``cache`` (see
+    :func:`specshade.analysis.measure_cache.measure_all`).
+
+    Returns
+    -------
+    dict
+        ``{(criterion, n): rows}``, the rows as :func:`frontier` gives them.
+    """
+    from .measure_cache import measure_all
+
+    tasks = {n: _group_tasks(n, criteria, max_multiplications) for n in exponents}
+    flat = [task[2] for n in exponents for task in tasks[n]]
+    measured = iter(measure_all(measure_candidate, flat, cache=cache, jobs=jobs))
+    results = {n: [(task, next(measured)) for task in tasks[n]] for n in exponents}
+    grid = {}
+    for n in exponents:
+        for criterion in criteria:
+            grid[(criterion, n)] = _frontier_rows(results[n], criterion, max_multiplications)
+    return grid
+
+
+def _frontier_rows(measured, criterion, most) -> list:
+    rows = []
+    for index, (label, method, _, _, of_paper) in enumerate(FAMILY_GROUPS):
+        found = [
+            (result[criterion], result["counts"]["multiplications"], options, result["counts"])
+            for (group, task_criterion, (_, _, options)), result in measured
+            if group == index and task_criterion in (criterion, None) and result is not None
+        ]
+        for m in range(1, most + 1):
+            within = [item for item in found if item[1] <= m]
+            if not within:
+                continue
+            error, used, options, counts = min(within, key=lambda item: item[:2])
+            rows.append(
+                {
+                    "family": label + extra_cost(counts),
+                    "method": method,
+                    "paper": of_paper,
+                    "multiplications": m,
+                    "used_multiplications": used,
+                    "error": error,
+                    "options": options,
+                    "counts": counts,
+                }
+            )
+    return rows
+
+
+def frontier(
+    n: float,
+    criterion: str = "relative",
+    max_multiplications: int = FRONTIER_MULTIPLICATIONS,
+    cache=None,
+    jobs: int | None = 1,
+) -> list:
+    """For each method, the smallest error of its formulas within ``m`` multiplications,
+    ``m = 1..max_multiplications``: the new families (``pow2-poly``, ``pow2-rational``,
+    ``spherical-gaussian``), ``pow2-linear``, ``chebyshev`` and the paper's methods.
+
+    Every candidate's multiplications are measured (:func:`specshade.operation_counts`), its
+    error under ``criterion`` measured on its formula in float64. The families are fitted
+    under ``criterion``; the other methods have one fit each (the relative one, where they
+    fit), measured under ``criterion``.
 
     Parameters
     ----------
@@ -60,15 +213,20 @@ def frontier(n: float, criterion: str = "relative", max_multiplications: int = 6
         ``"relative"`` or ``"absolute"``.
     max_multiplications
         The largest budget of the rows.
+    cache, jobs
+        As for :func:`frontier_grid`.
 
     Returns
     -------
     list of dict
+        ``family`` (with what it needs besides multiplications: divisions, transcendentals,
+        lookups), ``method``, ``paper`` (one of the paper's methods), ``multiplications``
+        (the budget), ``used_multiplications``, ``error``, ``options`` and ``counts``.
 
     Raises
     ------
     ValueError
-        For an invalid ``n`` or criterion.
+        For an invalid criterion.
 
     Examples
     --------
@@ -76,31 +234,35 @@ def frontier(n: float, criterion: str = "relative", max_multiplications: int = 6
     >>> [row["family"] for row in rows if row["multiplications"] == 2][:1]
     ['pow2-poly']
     """
-    rows = []
-    for label, method, options_for in FAMILY_GROUPS:
-        for m in range(1, max_multiplications + 1):
-            found = []
-            for j in range(0, m):
-                options = options_for(m, j, criterion)
-                if options is None:
-                    continue
-                relative, absolute = _measure(method, float(n), options, 0.6)
-                found.append((relative if criterion == "relative" else absolute, options))
-            if found:
-                error, options = min(found, key=lambda item: item[0])
-                rows.append(
-                    {"family": label, "multiplications": m, "error": error, "options": options}
-                )
-    relative, absolute = _measure("spherical-gaussian", float(n), {"criterion": criterion}, 0.6)
-    rows.append(
-        {
-            "family": "spherical-gaussian (1 exp2)",
-            "multiplications": 1,
-            "error": relative if criterion == "relative" else absolute,
-            "options": {"criterion": criterion},
-        }
-    )
-    return rows
+    from ..lobes._families import check_criterion_option
+
+    criterion = check_criterion_option(criterion)
+    grid = frontier_grid((n,), (criterion,), max_multiplications, cache, jobs)
+    return grid[(criterion, n)]
+
+
+def best_per_budget(rows: list, allow_extra: bool = False) -> dict:
+    """The row of least error for each budget ``m`` of :func:`frontier`'s ``rows``: among
+    the formulas with no division, transcendental or lookup, or (``allow_extra``) among all.
+
+    Examples
+    --------
+    >>> rows = [{"multiplications": 1, "error": 0.1, "counts": {}},
+    ...         {"multiplications": 1, "error": 0.2, "counts": {}}]
+    >>> best_per_budget(rows)[1]["error"]
+    0.1
+    """
+    chosen: dict = {}
+    for row in rows:
+        counts = row["counts"]
+        if not allow_extra and any(
+            counts.get(key) for key in ("divisions", "transcendentals", "lookups")
+        ):
+            continue
+        m = row["multiplications"]
+        if m not in chosen or row["error"] < chosen[m]["error"]:
+            chosen[m] = row
+    return chosen
 
 
 def _float32_error(method, n, options, criterion) -> float:
@@ -163,9 +325,6 @@ def target_sweep(n_values=range(1, 1025)) -> dict:
     return result
 
 
-REPORT_EXPONENTS = (16, 64, 256, 1024)
-
-
 def figure_shipped_errors():
     """``(figure, axes)``: the error of each shipped ``pow2-poly`` and ``spherical-gaussian``
     column against ``n`` (1..1024), relative (left) and absolute (right), with the targets.
@@ -204,73 +363,59 @@ def figure_shipped_errors():
     return figure, axes
 
 
-def build_beyond_paper(context):
-    """The report's section: the shipped fits against both targets, and the best formula
-    per budget at a few exponents (read from the shipped tables: no fit is made here)."""
-    from ..fitting.family_tables import tabulated
-    from .figures import save_figure
-    from .report_parts import Section, _e, _table
+# What each criterion's errors are shown in, and the floor that exact forms are drawn at.
+_UNITS = {
+    "relative": (100.0, "max relative error (%)"),
+    "absolute": (255.0, "max absolute error (1/255)"),
+}
+EXACT_FLOOR = 1e-10
 
-    figure, _ = figure_shipped_errors()
-    save_figure(figure, context.out_dir / "beyond_paper.png")
-    budgets = (("relative", 4, ((3, 1), (4, 0))), ("absolute", 5, ((3, 2), (4, 1), (4, 0))))
-    rows, data = [], []
-    for n in REPORT_EXPONENTS:
-        for criterion, multiplications, configs in budgets:
-            fit = min(
-                (tabulated("pow2-poly", n, (d,), j, criterion) for d, j in configs),
-                key=lambda item: item.error,
-            )
-            gaussian = tabulated("spherical-gaussian", n, (), 0, criterion)
-            shown = (
-                (lambda e: f"{100 * e:.3g} %")
-                if criterion == "relative"
-                else (lambda e: f"{255 * e:.3g}/255")
-            )
-            rows.append(
-                [
-                    str(n),
-                    _e(criterion),
-                    str(multiplications),
-                    _e(f"pow2-poly degree {fit.degrees[0]}, j = {fit.squarings}"),
-                    shown(fit.error),
-                    shown(gaussian.error),
-                ]
-            )
-            data.append(
-                {
-                    "n": n,
-                    "criterion": criterion,
-                    "multiplications": multiplications,
-                    "degree": fit.degrees[0],
-                    "squarings": fit.squarings,
-                    "error": fit.error,
-                    "spherical_gaussian_error": gaussian.error,
-                }
-            )
-    context.write_json("beyond_paper.json", data)
-    body = (
-        "<p>Division-free lobes b(1 - t)^(2^j), b a minimax-fitted polynomial "
-        "(<code>pow2-poly</code>), and the spherical Gaussian exp2(&lambda;(t - 1)) "
-        "(one multiplication and one exp2), from the shipped tables. Targets: 0.0005 % "
-        "relative on the epicenter at four multiplications, 0.5/255 absolute on [0, 1] at "
-        "five. <code>specshade best</code> chooses among every family for any budget.</p>"
-        '<figure><img src="beyond_paper.png" alt="shipped fits against n">'
-        "<figcaption>Error of each shipped fit against n, with the targets.</figcaption>"
-        "</figure>"
-        + _table(
-            [
-                "n",
-                "criterion",
-                "multiplications",
-                "best shipped formula",
-                "error",
-                "spherical Gaussian",
-            ],
-            rows,
-            "numbers",
-        )
-        + '<p>Data: <a href="beyond_paper.json">beyond_paper.json</a>.</p>'
-    )
-    context.advance("beyond the paper")
-    return Section("beyond-paper", "Beyond the paper: fitted families", body)
+
+def figure_family_frontier(grid: dict):
+    """``(figure, axes)``: error against multiplications, one panel per criterion (rows) and
+    exponent (columns) of ``grid`` (:func:`frontier_grid`'s result), log scale; the paper's
+    methods dashed. Errors below :data:`EXACT_FLOOR` (exact forms up to rounding) are drawn
+    at the floor.
+
+    Examples
+    --------
+    >>> grid = frontier_grid((16,), ("relative",), 2)
+    >>> figure, axes = figure_family_frontier(grid)
+    >>> axes.shape
+    (1, 1)
+    """
+    from matplotlib.figure import Figure
+
+    criteria = list(dict.fromkeys(criterion for criterion, _ in grid))
+    exponents = list(dict.fromkeys(n for _, n in grid))
+    figure = Figure(figsize=(3.4 * len(exponents) + 2.6, 3.2 * len(criteria)))
+    axes = figure.subplots(len(criteria), len(exponents), squeeze=False)
+    from matplotlib import colormaps
+
+    colors = colormaps["tab20"]
+    for row, criterion in enumerate(criteria):
+        unit, label = _UNITS[criterion]
+        for column, n in enumerate(exponents):
+            axis = axes[row, column]
+            for index, (_, method, _, _, of_paper) in enumerate(FAMILY_GROUPS):
+                points = [r for r in grid[(criterion, n)] if r["method"] == method]
+                if not points:
+                    continue
+                axis.semilogy(
+                    [r["multiplications"] for r in points],
+                    [max(r["error"], EXACT_FLOOR) * unit for r in points],
+                    linestyle="--" if of_paper else "-",
+                    marker="o" if not of_paper else "x",
+                    markersize=3,
+                    color=colors(index % 20),
+                    drawstyle="steps-post",
+                    label=points[0]["family"] + (" [paper]" if of_paper else ""),
+                )
+            axis.set_title(f"{criterion}, n = {n:g}", fontsize=9)
+            axis.set_xlabel("multiplications")
+            if column == 0:
+                axis.set_ylabel(label)
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    figure.legend(handles, labels, loc="center right", fontsize=7)
+    figure.tight_layout(rect=(0.0, 0.0, 1.0 - 2.4 / figure.get_figwidth(), 1.0))
+    return figure, axes

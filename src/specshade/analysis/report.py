@@ -25,6 +25,7 @@ from pathlib import Path
 from .._files import write_text
 from ..lobes import get_method, method_names
 from ..lobes.lut import N_HIGH
+from .beyond_paper import BEYOND_PAPER_STEPS
 from .claims import evaluate_claims
 from .figures import FIGURES, save_figure
 from .lutsize import PAPER_BOUND_BYTES, lut_size_analysis
@@ -294,8 +295,9 @@ def build_explorer(context: ReportContext) -> Section:
 
 
 def build_beyond_paper(context: ReportContext) -> Section:
-    """The fitted families against both targets (:mod:`.frontier`)."""
-    from .frontier import build_beyond_paper as build
+    """The fitted families, the frontier, the lossless pictures and the driver's ``pow``
+    (:mod:`.beyond_paper`)."""
+    from .beyond_paper import build_beyond_paper as build
 
     return build(context)
 
@@ -306,7 +308,7 @@ STANDARD_SECTIONS: tuple[SectionBuilder, ...] = (
     SectionBuilder("figures", len(FIGURES), build_figures),
     SectionBuilder("methods", len(method_names()), build_methods),
     SectionBuilder("lookup-table size", 1, build_lut_size),
-    SectionBuilder("beyond the paper", 1, build_beyond_paper),
+    SectionBuilder("beyond the paper", BEYOND_PAPER_STEPS, build_beyond_paper),
     SectionBuilder("explorer", 1, build_explorer),
 )
 DATA_SECTION = SectionBuilder("data files", 1, build_data_files)

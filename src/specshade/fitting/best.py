@@ -28,7 +28,7 @@ from ..lobes._families import check_criterion_option
 from ..lobes.pow2_rational import DEGREES as RATIONAL_DEGREES
 from .families import measure_lobe
 
-__all__ = ["BestResult", "best", "candidates"]
+__all__ = ["BestResult", "best", "best_choice", "candidates"]
 
 MAX_BUDGET = 64
 PAPER_SQUARINGS = range(0, 6)
@@ -301,3 +301,54 @@ def best(
         counts,
         considered,
     )
+
+
+def best_choice(
+    *,
+    max_multiplications: int,
+    max_divisions: int = 0,
+    max_transcendentals: int = 0,
+    criterion: str = "relative",
+    epicenter: float = EPICENTER,
+):
+    """A lobe choice for the renderers: each exponent takes the formula that :func:`best`
+    chooses for it within the budget (:mod:`specshade.render.lobe_choice`).
+
+    Parameters
+    ----------
+    max_multiplications, max_divisions, max_transcendentals, criterion, epicenter
+        As for :func:`best`; checked here, once.
+
+    Returns
+    -------
+    callable
+        ``choose(n) -> (method, options)``, :func:`best`'s choice for ``n``; each ``n`` is
+        measured once.
+
+    Examples
+    --------
+    >>> choose = best_choice(max_multiplications=5, criterion="absolute")
+    >>> choose(16.0)[0], choose(16.0)[1]["squarings"]
+    ('pow2-poly', 3)
+    """
+    from functools import cache
+
+    m = _check_budget("max_multiplications", max_multiplications)
+    d = _check_budget("max_divisions", max_divisions)
+    s = _check_budget("max_transcendentals", max_transcendentals)
+    criterion = check_criterion_option(criterion)
+    epicenter = validate_epicenter(epicenter)
+
+    @cache
+    def choose(n: float) -> tuple[str, dict]:
+        result = best(
+            n,
+            max_multiplications=m,
+            max_divisions=d,
+            max_transcendentals=s,
+            criterion=criterion,
+            epicenter=epicenter,
+        )
+        return result.method, dict(result.options)
+
+    return choose

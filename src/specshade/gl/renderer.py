@@ -45,6 +45,7 @@ from ..glsl import export_lobe
 from ..render.camera import Camera
 from ..render.frame import DEFAULT_SIZE, material_exponents, resolve_frame, scene_geometry
 from ..render.image import RenderResult
+from ..render.lobe_choice import LobeChoice, lobe_record, lobes_per_exponent
 from ..render.scene import Scene
 from ..render.shading import energy_normalization
 from .context import ProgramCache, current_gl_context, release_later
@@ -356,7 +357,7 @@ def _set_up_draws(context, scene, geometry, exponents, exported, shading, cosine
 
 def prepare_frame(
     scene,
-    method: str = "exact",
+    method: str | LobeChoice = "exact",
     n: float | None = 64.0,
     size=DEFAULT_SIZE,
     shading: str = "phong",
@@ -408,14 +409,15 @@ def prepare_frame(
 
     from ..lobes import canonical_name
 
-    method = canonical_name(method)
     geometry = scene_geometry(scene)
-    exponents = material_exponents(geometry.materials, n, method)
+    single = None if callable(method) else canonical_name(method)
+    exponents = material_exponents(geometry.materials, n, single)
+    choices = lobes_per_exponent(method, exponents, options)
     exported = {}
-    for exponent in exponents:
+    for exponent, (name, chosen) in zip(exponents, choices, strict=True):
         if exponent not in exported:
             exported[exponent] = export_lobe(
-                method, exponent, one_minus_t=one_minus_t, arccos=arccos, **options
+                name, exponent, one_minus_t=one_minus_t, arccos=arccos, **chosen
             )
     near, far = depth_range(camera, scene.bounds)
     matrix = world_to_clip(camera, width / height, near, far)
@@ -436,8 +438,9 @@ def prepare_frame(
         renderer_name = str(context.info["GL_RENDERER"])
     info = {
         "scene": scene.name,
-        "method": method,
-        "options": dict(options),
+        "method": lobe_record(choices)[0],
+        "options": lobe_record(choices)[1],
+        "lobes": [{"method": name, "options": dict(chosen)} for name, chosen in choices],
         "exponents": exponents,
         "shading": shading,
         "cosine": cosine,
@@ -458,7 +461,7 @@ def prepare_frame(
 
 def render(
     scene,
-    method: str = "exact",
+    method: str | LobeChoice = "exact",
     n: float | None = 64.0,
     size=DEFAULT_SIZE,
     shading: str = "phong",

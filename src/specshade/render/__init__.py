@@ -13,6 +13,8 @@ The renderer is small stages, each in its own module:
 * :mod:`~specshade.render.shading`: the fragment stage, the Phong reflection model with the
   Blinn or Phong lobe of any registry method inside the compiled pixel loop, evaluated by
   flat, Gouraud or Phong shading;
+* :mod:`~specshade.render.lobe_choice`: one method for every material, or a lobe choice
+  that gives each material's exponent its own method and options;
 * :mod:`~specshade.render.image` and :mod:`~specshade.render.compare`: sRGB, PNG files, and a
   contact sheet with metrics against the exact lobe.
 
@@ -30,6 +32,7 @@ from .camera import Camera, frame_bounds, frame_points
 from .compare import compare, image_metrics
 from .image import RenderResult, encode_srgb, to_srgb8
 from .knot import knot_mesh
+from .lobe_choice import LobeChoice, lobes_per_exponent
 from .mesh import Mesh, make_mesh, smooth_normals
 from .mesh_files import load_mesh_file
 from .pipeline import MAX_IMAGE_SIDE, render, validate_size
@@ -52,6 +55,7 @@ __all__ = [
     "Camera",
     "COSINES",
     "Label",
+    "LobeChoice",
     "Light",
     "MAX_IMAGE_SIDE",
     "Material",
@@ -69,6 +73,7 @@ __all__ = [
     "knot_mesh",
     "load_mesh_file",
     "load_scene",
+    "lobes_per_exponent",
     "make_mesh",
     "mesh_folder",
     "render",

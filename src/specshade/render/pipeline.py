@@ -20,6 +20,7 @@ from .frame import (  # noqa: F401 - part of the renderer's interface
     validate_size,
 )
 from .image import RenderResult
+from .lobe_choice import LobeChoice, lobe_record, lobes_per_exponent
 from .parallel import run_in_parallel, thread_count
 from .raster import clip_and_set_up, rasterize, vertex_stage
 from .shading import (
@@ -56,7 +57,7 @@ def _light_arrays(lights) -> tuple:
 
 def render(
     scene,
-    method: str = "exact",
+    method: str | LobeChoice = "exact",
     n: float | None = 64.0,
     size=DEFAULT_SIZE,
     shading: str = "phong",
@@ -77,7 +78,10 @@ def render(
         A :class:`~specshade.render.scene.Scene`, or a name or path for
         :func:`~specshade.render.scene.load_scene`.
     method
-        A lobe method of :func:`specshade.method_names` (any spelling it accepts).
+        A lobe method of :func:`specshade.method_names` (any spelling it accepts), or a lobe
+        choice: a callable that gives each material's exponent its own method name or
+        ``(method, options)`` pair (:mod:`specshade.render.lobe_choice`; e.g.
+        :func:`specshade.fitting.best.best_choice`), with no ``**options`` beside it.
     n
         The exponent of every material that has none of its own (see the exponents note of
         :mod:`specshade.render.scene`); ``None`` to require materials' own.
@@ -168,7 +172,7 @@ class ShadingModel(NamedTuple):
 class LobeSetUp(NamedTuple):
     """The lobe made ready for a frame: the kernels, their constants and the model."""
 
-    method: str
+    choices: list  # (method, options) of each material
     exponents: list
     shade_pixels: object
     shade_points: object
@@ -199,9 +203,10 @@ def set_up_lobe(frame, geometry, method, n, normalize, options) -> LobeSetUp:
     """Prepare ``method`` for each material's exponent, and the shading model's arrays."""
     from ..lobes import canonical_name, prepare
 
-    method = canonical_name(method)
-    exponents = material_exponents(geometry.materials, n, method)
-    prepared = [prepare(method, exponent, **options) for exponent in exponents]
+    single = None if callable(method) else canonical_name(method)
+    exponents = material_exponents(geometry.materials, n, single)
+    choices = lobes_per_exponent(method, exponents, options)
+    prepared = [prepare(name, e, **chosen) for (name, chosen), e in zip(choices, exponents)]
     lobe_function, constants, literals = stack_lobe_constants(prepared)
     shade_pixels, shade_points = kernels_for(lobe_function, len(constants), literals)
     materials = geometry.materials
@@ -219,7 +224,7 @@ def set_up_lobe(frame, geometry, method, n, normalize, options) -> LobeSetUp:
         reflected_cosine=frame.cosine == "reflected",
         normalize=bool(normalize),
     )
-    return LobeSetUp(method, exponents, shade_pixels, shade_points, constants, model)
+    return LobeSetUp(choices, exponents, shade_pixels, shade_points, constants, model)
 
 
 def set_up_triangles(frame, geometry, cull_back_faces: bool):
@@ -251,10 +256,12 @@ def frame_info(
     """What :func:`render` reports in ``RenderResult.info``; ``times`` are the clock at the
     start and after each stage."""
     started, prepared_at, set_up_at, rasterized_at, finished = times
+    method, options = lobe_record(lobe.choices)
     return {
         "scene": frame.scene.name,
-        "method": lobe.method,
-        "options": dict(options),
+        "method": method,
+        "options": options,
+        "lobes": [{"method": name, "options": dict(chosen)} for name, chosen in lobe.choices],
         "exponents": lobe.exponents,
         "shading": frame.shading,
         "cosine": frame.cosine,

@@ -301,39 +301,99 @@ def kernels_for(lobe_function, arity: int, literals: tuple = ()):
         return kernels
 
 
+def _signature(args) -> tuple:
+    """What two materials' constants must share to be stacked: types and array shapes."""
+    return tuple(
+        ("array", value.shape) if isinstance(value, np.ndarray) else type(value).__name__
+        for value in args
+    )
+
+
+_COMPOSITES: dict = {}
+
+
+def composite_lobe(functions: tuple, arities: tuple):
+    """A numba lobe ``lobe(t, which, *constants)`` that calls ``functions[which]`` with its
+    own ``arities[which]`` constants (those of the other formulas follow, unused): several
+    formulas in one pixel loop, one per material. Compiled once per tuple of formulas."""
+    import numba
+
+    with _LOCK:
+        key = (functions, arities)
+        composite = _COMPOSITES.get(key)
+        if composite is None:
+            namespace = {f"f{k}": function for k, function in enumerate(functions)}
+            names, lines, first = [], [], 0
+            for k, arity in enumerate(arities):
+                own = [f"c{first + i}" for i in range(arity)]
+                names += own
+                first += arity
+                call = f"f{k}(t{''.join(', ' + name for name in own)})"
+                lines.append(f"    if which == {k}:\n        return {call}")
+            lines[-1] = lines[-1].split("\n")[1].replace("        ", "    ", 1)
+            source = f"def lobe(t, which{''.join(', ' + name for name in names)}):\n"
+            exec(source + "\n".join(lines) + "\n", namespace)
+            composite = numba.njit(error_model="numpy")(namespace["lobe"])
+            _COMPOSITES[key] = composite
+        return composite
+
+
+def _stack(values) -> tuple:
+    """One constant of every material as an array, and whether it is a shared integer."""
+    if isinstance(values[0], np.ndarray):
+        return np.ascontiguousarray(np.stack(values)), False
+    if all(isinstance(value, (bool, int, np.integer)) for value in values):
+        shared = not isinstance(values[0], bool) and len(set(values)) == 1
+        return np.asarray(values, dtype=np.int64), shared
+    return np.asarray(values, dtype=np.float64), False
+
+
 def stack_lobe_constants(prepared_per_material) -> tuple:
     """One array per lobe constant, indexed by material: scalars become ``(M,)`` arrays,
     tuples and tables ``(M, k)`` arrays (so that ``a[m]`` is the constant of material ``m``).
+
+    Where the materials' lobes differ (other formulas, or constants of other shapes), the
+    function is a :func:`composite_lobe` and the first array says which formula each
+    material takes; each formula's constants are stacked as above, materials of another
+    formula holding copies of the first of its own.
 
     Returns ``(function, arrays, literals)``; ``literals`` are the ``(position, value)`` of
     integer constants that every material shares (see :func:`kernels_for`).
     """
     from .. import compiled
 
-    first_function, first_args = compiled.scalar_lobe(prepared_per_material[0])
-    per_material = [compiled.scalar_lobe(p)[1] for p in prepared_per_material]
-    for prepared, args in zip(prepared_per_material, per_material, strict=True):
-        if prepared.formula is not prepared_per_material[0].formula or len(args) != len(
-            first_args
-        ):
-            raise ValueError("every material must use the same lobe formula; got different ones")
+    scalars = [compiled.scalar_lobe(p) for p in prepared_per_material]
+    groups: dict = {}  # (function, signature) -> the materials that use it
+    for index, (function, args) in enumerate(scalars):
+        groups.setdefault((function, _signature(args)), []).append(index)
+    columns = []  # per constant, the value of each material
+    for members in groups.values():
+        template = scalars[members[0]][1]
+        for position in range(len(template)):
+            columns.append(
+                [
+                    args[position] if index in members else template[position]
+                    for index, (_, args) in enumerate(scalars)
+                ]
+            )
+    if len(groups) == 1:
+        function = scalars[0][0]
+    else:
+        which = [0] * len(scalars)
+        for k, members in enumerate(groups.values()):
+            for index in members:
+                which[index] = k
+        columns.insert(0, which)
+        function = composite_lobe(
+            tuple(key[0] for key in groups), tuple(len(key[1]) for key in groups)
+        )
     stacked, literals = [], []
-    for index in range(len(first_args)):
-        values = [args[index] for args in per_material]
-        if isinstance(values[0], np.ndarray):
-            shapes = {value.shape for value in values}
-            if len(shapes) != 1:
-                raise ValueError(
-                    f"lobe constant {index} has different shapes per material: {shapes}"
-                )
-            stacked.append(np.ascontiguousarray(np.stack(values)))
-        elif all(isinstance(value, (bool, int, np.integer)) for value in values):
-            stacked.append(np.asarray(values, dtype=np.int64))
-            if not isinstance(values[0], bool) and len(set(values)) == 1:
-                literals.append((index, int(values[0])))
-        else:
-            stacked.append(np.asarray(values, dtype=np.float64))
-    return first_function, tuple(stacked), tuple(literals)
+    for position, values in enumerate(columns):
+        array, shared = _stack(values)
+        stacked.append(array)
+        if shared:
+            literals.append((position, int(values[0])))
+    return function, tuple(stacked), tuple(literals)
 
 
 @njit(cache=True, nogil=True, error_model="numpy")

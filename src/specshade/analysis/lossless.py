@@ -1,0 +1,170 @@
+r"""Pictures at the lossless budget: each lobe the best formula for its own exponent.
+
+The budget is five multiplications, no division and no transcendental, under the absolute
+criterion, where every integer $n \le 1024$ has a formula within 0.12/255 of $t^n$. A
+picture drawn with :func:`specshade.fitting.best.best_choice`'s formula for each material's
+exponent is compared with the exact lobe's on 8-bit sRGB values: the share of pixels whose
+largest channel differs by more than one step (:func:`share_off`) should be 0.
+
+:func:`sphere_shares` splits a picture's differing pixels by the mesh they lie on, each
+mesh's pixels found by drawing it alone with the same camera and lights: that is how the
+``spheres`` row's differences are told apart per sphere.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+__all__ = [
+    "LOSSLESS_MULTIPLICATIONS",
+    "difference_steps",
+    "figure_lossless",
+    "lossless_comparison",
+    "mesh_masks",
+    "share_off",
+    "sphere_shares",
+]
+
+LOSSLESS_MULTIPLICATIONS = 5  # and no division, no transcendental; absolute criterion
+LOSSLESS_SCENES = (("teapot", (480, 360)), ("spheres", (640, 160)))
+
+
+def difference_steps(image: np.ndarray, reference: np.ndarray) -> np.ndarray:
+    """The largest channel difference of each pixel, in 8-bit steps: ``(H, W)`` integers.
+
+    Examples
+    --------
+    >>> a = np.zeros((1, 2, 3), dtype=np.uint8)
+    >>> b = np.array([[[0, 2, 1], [0, 0, 0]]], dtype=np.uint8)
+    >>> difference_steps(a, b).tolist()
+    [[2, 0]]
+    """
+    return np.abs(image.astype(np.int64) - reference.astype(np.int64)).max(axis=-1)
+
+
+def share_off(image: np.ndarray, reference: np.ndarray, mask: np.ndarray | None = None) -> float:
+    """The share of pixels (of ``mask``'s, or of all) whose largest channel difference
+    between two 8-bit images is more than one step (1/255).
+
+    Examples
+    --------
+    >>> a = np.zeros((1, 2, 3), dtype=np.uint8)
+    >>> share_off(a, np.array([[[0, 2, 0], [1, 1, 1]]], dtype=np.uint8))
+    0.5
+    """
+    off = difference_steps(image, reference) > 1
+    if mask is not None:
+        off = off[mask]
+    return float(off.mean()) if off.size else 0.0
+
+
+def mesh_masks(scene, size, camera, lights) -> list[np.ndarray]:
+    """For each mesh of ``scene``, the pixels it covers when drawn alone (same camera and
+    lights, exact lobe): ``(H, W)`` booleans, one per mesh."""
+    from ..render import render
+
+    masks = []
+    background = np.asarray(scene.background, dtype=np.float32)
+    for mesh in scene.meshes:
+        alone = dataclasses.replace(scene, meshes=(mesh,), labels=())
+        image = render(alone, "exact", None, size=size, camera=camera, lights=lights)
+        masks.append(np.any(image.linear != background, axis=-1))
+    return masks
+
+
+def sphere_shares(image, reference, masks) -> list[float]:
+    """:func:`share_off` of each mesh's pixels (``masks`` from :func:`mesh_masks`)."""
+    return [share_off(image, reference, mask) for mask in masks]
+
+
+def lossless_comparison(scene_name: str, size, method=None, n: float = 64.0, **options) -> dict:
+    """One scene drawn with ``method`` (by default the best formula of each material's own
+    exponent within :data:`LOSSLESS_MULTIPLICATIONS`, absolute criterion) beside the exact lobe.
+
+    Parameters
+    ----------
+    scene_name
+        A built-in scene's name.
+    size
+        ``(width, height)``.
+    method, **options
+        A method name and its options, or a lobe choice; ``None``:
+        ``best_choice(max_multiplications=5, criterion="absolute")``.
+    n
+        The exponent of materials without their own.
+
+    Returns
+    -------
+    dict
+        ``approximation`` and ``exact`` (:class:`~specshade.render.RenderResult`), ``share``
+        (of pixels off by more than 1/255), ``largest_step``, ``max_difference`` (linear),
+        ``lobes`` and ``exponents`` (per material), and ``mesh_shares`` (per mesh) where the
+        scene has more than one mesh.
+    """
+    from ..fitting.best import best_choice
+    from ..render import load_scene, render
+
+    scene = load_scene(scene_name)
+    camera = scene.framed_camera(size[0] / size[1])
+    lights = scene.scene_lights(camera)
+    views = {"size": size, "camera": camera, "lights": lights}
+    if method is None:
+        method = best_choice(max_multiplications=LOSSLESS_MULTIPLICATIONS, criterion="absolute")
+    approximation = render(scene, method, n, **views, **options)
+    exact = render(scene, "exact", n, **views)
+    result = {
+        "approximation": approximation,
+        "exact": exact,
+        "share": share_off(approximation.srgb8, exact.srgb8),
+        "largest_step": int(difference_steps(approximation.srgb8, exact.srgb8).max()),
+        "max_difference": float(np.abs(approximation.linear - exact.linear).max()),
+        "lobes": approximation.info["lobes"],
+        "exponents": approximation.info["exponents"],
+    }
+    if len(scene.meshes) > 1:
+        masks = mesh_masks(scene, size, camera, lights)
+        result["mesh_shares"] = sphere_shares(approximation.srgb8, exact.srgb8, masks)
+        result["mesh_pixels"] = [int(mask.sum()) for mask in masks]
+        width = size[0]
+        off = difference_steps(approximation.srgb8, exact.srgb8) > 1
+        count = len(scene.meshes)
+        # The differing pixels counted by equal columns of the image instead of by mesh.
+        result["column_counts"] = [
+            int(off[:, k * width // count : (k + 1) * width // count].sum()) for k in range(count)
+        ]
+        result["mesh_counts"] = [int(off[mask].sum()) for mask in masks]
+    return result
+
+
+def figure_lossless(comparison: dict, title: str):
+    """``(figure, axes)``: the approximation, the exact picture and the difference heat map
+    (largest channel difference in 8-bit steps) of one :func:`lossless_comparison`."""
+    from matplotlib.figure import Figure
+
+    approximation, exact = comparison["approximation"].srgb8, comparison["exact"].srgb8
+    steps = difference_steps(approximation, exact)
+    height, width = steps.shape
+    wide = width / height > 2.0
+    size = (9.0, 3 * 9.0 * height / width + 2.0) if wide else (12.0, 3.8)
+    figure = Figure(figsize=size, layout="constrained")
+    axes = figure.subplots(3, 1) if wide else figure.subplots(1, 3)
+    for axis, picture, label in (
+        (axes[0], approximation, "best formula per exponent"),
+        (axes[1], exact, "exact"),
+    ):
+        axis.imshow(picture)
+        axis.set_title(label, fontsize=9)
+        axis.axis("off")
+    shown = axes[2].imshow(steps, cmap="magma", vmin=0, vmax=max(2, int(steps.max())))
+    figure.colorbar(
+        shown, ax=axes[2], orientation="horizontal" if wide else "vertical", shrink=0.6
+    )
+    axes[2].set_title(
+        f"difference (8-bit steps); {100 * comparison['share']:.3g} % of pixels off by > 1",
+        fontsize=9,
+    )
+    axes[2].axis("off")
+    figure.suptitle(title, fontsize=10)
+    return figure, axes
