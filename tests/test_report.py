@@ -97,7 +97,9 @@ def test_claims_table_has_every_claim_with_the_json_verdicts(report):
 def test_every_referenced_file_exists(report):
     out = report["out"]
     images = report["parser"].images
-    assert sorted(images) == sorted([spec.filename for spec in FIGURES] + ["beyond_paper.png"])
+    beyond = ["beyond_paper.png", "beyond_frontier.png"]
+    beyond += ["lossless_teapot.png", "lossless_spheres.png"]
+    assert sorted(images) == sorted([spec.filename for spec in FIGURES] + beyond)
     for name in images:
         assert (out / name).stat().st_size > 5000, name
     for link in report["parser"].links:
@@ -164,3 +166,49 @@ def test_beyond_the_paper_section_states_the_shipped_fits(report):
         assert row["degree"] + row["squarings"] <= row["multiplications"]
         assert 0.0 <= row["error"] <= target
         assert row["spherical_gaussian_error"] > 0.0
+
+
+def test_beyond_the_paper_has_the_frontier_of_both_criteria(report):
+    from specshade.analysis.frontier import FAMILY_GROUPS
+
+    panels = json.loads((report["out"] / "frontier.json").read_text(encoding="utf-8"))
+    assert sorted((p["criterion"], p["n"]) for p in panels) == sorted(
+        (c, n) for c in ("relative", "absolute") for n in (16, 64, 256, 1024)
+    )
+    for panel in panels:
+        methods = {row["method"] for row in panel["rows"]}
+        expected = {group[1] for group in FAMILY_GROUPS}
+        if panel["n"] > 256:
+            expected.discard("lut")  # the lookup table stops at n = 256
+        assert methods == expected
+    assert (report["out"] / "cache" / "frontier.json").is_file()
+    assert "Error against multiplications, every method" in report["page"]
+
+
+def test_beyond_the_paper_pictures_at_the_lossless_budget(report):
+    rows = json.loads((report["out"] / "lossless.json").read_text(encoding="utf-8"))
+    best_rows = [row for row in rows if row["lobe"] == "best per exponent"]
+    assert sorted(row["scene"] for row in best_rows) == ["spheres", "teapot"]
+    for row in best_rows:
+        assert row["share"] == 0.0
+    (fixed,) = [row for row in rows if row["lobe"] != "best per exponent"]
+    assert fixed["mesh_counts"][0] > 0 and fixed["mesh_counts"][1] == 0
+    assert "Pictures at the lossless budget" in report["page"]
+
+
+def test_beyond_the_paper_measures_the_drivers_pow(report):
+    from specshade.gl import gl_available
+
+    result = json.loads((report["out"] / "driver_pow.json").read_text(encoding="utf-8"))
+    assert [row["n"] for row in result["rows"]] == [16, 64, 256, 1000]
+    available, renderer = gl_available()
+    if available:
+        assert result["renderer"] == renderer
+        assert f"Driver measured: <code>{renderer}</code>" in report["page"]
+        for row in result["rows"]:
+            assert row["driver"] > row["numpy_pow"]
+            for formula in row["formulas"]:
+                assert formula["closer"] == (formula["float32_error"] < row["driver"])
+    else:
+        assert result["renderer"] is None
+        assert "No OpenGL context could be made here" in report["page"]

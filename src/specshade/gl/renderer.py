@@ -355,6 +355,21 @@ def _set_up_draws(context, scene, geometry, exponents, exported, shading, cosine
     return draws
 
 
+def _export_lobes(geometry, method, n, options, **export_options) -> tuple:
+    """Each material's exponent, its ``(method, options)`` and the exported lobe of each
+    distinct exponent."""
+    from ..lobes import canonical_name
+
+    single = None if callable(method) else canonical_name(method)
+    exponents = material_exponents(geometry.materials, n, single)
+    choices = lobes_per_exponent(method, exponents, options)
+    exported = {}
+    for exponent, (name, chosen) in zip(exponents, choices, strict=True):
+        if exponent not in exported:
+            exported[exponent] = export_lobe(name, exponent, **export_options, **chosen)
+    return exponents, choices, exported
+
+
 def prepare_frame(
     scene,
     method: str | LobeChoice = "exact",
@@ -407,18 +422,10 @@ def prepare_frame(
     if len(lights) > MAX_LIGHTS:
         raise ValueError(f"the GL renderer takes at most {MAX_LIGHTS} lights, got {len(lights)}")
 
-    from ..lobes import canonical_name
-
     geometry = scene_geometry(scene)
-    single = None if callable(method) else canonical_name(method)
-    exponents = material_exponents(geometry.materials, n, single)
-    choices = lobes_per_exponent(method, exponents, options)
-    exported = {}
-    for exponent, (name, chosen) in zip(exponents, choices, strict=True):
-        if exponent not in exported:
-            exported[exponent] = export_lobe(
-                name, exponent, one_minus_t=one_minus_t, arccos=arccos, **chosen
-            )
+    exponents, choices, exported = _export_lobes(
+        geometry, method, n, options, one_minus_t=one_minus_t, arccos=arccos
+    )
     near, far = depth_range(camera, scene.bounds)
     matrix = world_to_clip(camera, width / height, near, far)
     common = {

@@ -1,0 +1,273 @@
+"""Beyond the paper: the frontier, the lossless pictures, the driver's pow and the cache.
+
+Each value is checked against one computed another way: the frontier against a direct
+evaluation of the fitted formula on a dense grid and against :func:`specshade.best`; the
+share of pixels off from the two images themselves; the driver's error against numpy on
+the same inputs.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from specshade import best, specular
+from specshade.analysis import driver_pow, measure_cache
+from specshade.analysis.frontier import best_per_budget, extra_cost, frontier, measure_candidate
+from specshade.analysis.lossless import (
+    difference_steps,
+    lossless_comparison,
+    mesh_masks,
+    share_off,
+)
+from specshade.gl import gl_available
+from specshade.render import load_scene, render
+
+# A dense grid finds the largest error to within this share of the refined measurement.
+GRID_SHARE = 1e-3
+
+
+def _dense_relative_error(method, n, options) -> float:
+    """max |f/t^n - 1| on t^n >= 0.6, on a dense grid, by numpy alone."""
+    low = 0.6 ** (1.0 / n)
+    t = np.linspace(low, 1.0, 200001)
+    value = specular(t, n, method, backend="numpy", **options)
+    return float(np.max(np.abs(value / t**n - 1.0)))
+
+
+def _record(*arguments):
+    _record.calls.append(arguments)
+    return sum(arguments)
+
+
+_record.calls = []
+
+
+@pytest.fixture(scope="module")
+def rows_64():
+    return frontier(64.0, "relative", 4)
+
+
+def test_frontier_rows_agree_with_a_direct_evaluation(rows_64):
+    for row in rows_64:
+        if row["method"] in ("pow2-poly", "pow2-linear") and row["multiplications"] == 4:
+            direct = _dense_relative_error(row["method"], 64.0, row["options"])
+            assert direct <= row["error"] * (1 + 1e-9)
+            assert direct >= row["error"] * (1 - GRID_SHARE)
+
+
+def test_frontier_is_the_best_of_each_budget_within_its_multiplications(rows_64):
+    for row in rows_64:
+        assert row["used_multiplications"] <= row["multiplications"]
+        assert row["counts"]["multiplications"] == row["used_multiplications"]
+    for m in (2, 3, 4):
+        chosen = best_per_budget(rows_64)[m]
+        assert chosen["error"] == pytest.approx(
+            best(64, max_multiplications=m).max_relative_error, rel=1e-9
+        )
+    # Each method's error never rises with the budget.
+    for method in {row["method"] for row in rows_64}:
+        errors = [row["error"] for row in rows_64 if row["method"] == method]
+        assert errors == sorted(errors, reverse=True)
+
+
+def test_frontier_names_what_a_formula_needs_besides_multiplications(rows_64):
+    families = {row["family"] for row in rows_64}
+    assert "pow2-rational (1 div)" in families
+    assert "spherical-gaussian (1 transc.)" in families
+    assert "pow2-poly" in families
+    assert extra_cost({"lookups": 2}) == " (2 lookup)"
+
+
+def test_a_refused_candidate_is_left_out():
+    assert measure_candidate("lut", 1024.0, {}) is None  # the table stops at n = 256
+
+
+def test_measure_all_keeps_results_and_forgets_them_when_the_code_changes(tmp_path, monkeypatch):
+    cache = tmp_path / "cache" / "results.json"
+    _record.calls.clear()
+    assert measure_cache.measure_all(_record, [(1, 2), (3, 4)], cache=cache, jobs=1) == [3, 7]
+    assert measure_cache.measure_all(_record, [(3, 4), (5, 6)], cache=cache, jobs=1) == [7, 11]
+    assert _record.calls == [(1, 2), (3, 4), (5, 6)]
+    stored = json.loads(cache.read_text(encoding="utf-8"))
+    assert stored["fingerprint"] == measure_cache.code_fingerprint()
+    monkeypatch.setattr(measure_cache, "code_fingerprint", lambda: "other code")
+    assert measure_cache.measure_all(_record, [(1, 2)], cache=cache, jobs=1) == [3]
+    assert _record.calls[-1] == (1, 2)
+
+
+def test_measure_all_in_worker_processes_gives_the_same_results():
+    assert measure_cache.measure_all(pow, [(2, 5), (3, 3)], jobs=2) == [32, 27]
+
+
+# --- The renderer's lobe choice -------------------------------------------------------------
+
+SPHERES_SIZE = (320, 80)
+
+
+def _spheres_views():
+    scene = load_scene("spheres")
+    camera = scene.framed_camera(SPHERES_SIZE[0] / SPHERES_SIZE[1])
+    return scene, {"size": SPHERES_SIZE, "camera": camera, "lights": scene.scene_lights(camera)}
+
+
+def test_a_lobe_choice_gives_each_sphere_its_own_formula():
+    scene, views = _spheres_views()
+
+    def choose(n):
+        return "exact" if n < 8 else ("pow2-schlick", {"squarings": 3})
+
+    chosen = render(scene, choose, None, **views)
+    assert chosen.info["method"] == "per-exponent"
+    assert [lobe["method"] for lobe in chosen.info["lobes"]] == ["exact", "exact"] + [
+        "pow2-schlick"
+    ] * 3
+    exact = render(scene, "exact", None, **views)
+    schlick = render(scene, "pow2-schlick", None, squarings=3, **views)
+    masks = mesh_masks(scene, views["size"], views["camera"], views["lights"])
+    for mask, n in zip(masks, (1, 4, 16, 64, 256), strict=True):
+        expected = exact if n < 8 else schlick
+        np.testing.assert_array_equal(chosen.linear[mask], expected.linear[mask])
+
+
+def test_one_method_through_a_lobe_choice_draws_the_same_picture():
+    scene, views = _spheres_views()
+    plain = render(scene, "pow2-poly", None, criterion="absolute", **views)
+    chosen = render(scene, lambda n: ("pow2-poly", {"criterion": "absolute"}), None, **views)
+    np.testing.assert_array_equal(plain.linear, chosen.linear)
+    assert chosen.info["method"] == "pow2-poly"
+
+
+@pytest.mark.parametrize(
+    ("choice", "options", "match"),
+    [
+        (lambda n: 3, {}, "must give a method name or a pair"),
+        (lambda n: ("exact", 3), {}, "must give a method name or a pair"),
+        (lambda n: "no-such-method", {}, "no-such-method"),
+        (lambda n: "exact", {"squarings": 2}, "beside a lobe choice"),
+    ],
+)
+def test_a_bad_lobe_choice_is_refused(choice, options, match):
+    with pytest.raises(ValueError, match=match):
+        render("spheres", choice, None, size=(32, 8), **options)
+
+
+def test_the_gl_renderer_takes_a_lobe_choice():
+    available, reason = gl_available()
+    if not available:
+        pytest.skip(reason)
+    from specshade.gl import prepare_frame
+    from specshade.gl import render as render_gl
+
+    def choose(n):
+        return "exact" if n < 8 else ("pow2-schlick", {"squarings": 3})
+
+    frame = prepare_frame("spheres", choose, None, size=(64, 16))
+    assert [lobe["method"] for lobe in frame.info["lobes"]][:3] == [
+        "exact",
+        "exact",
+        "pow2-schlick",
+    ]
+    image = render_gl("spheres", choose, None, size=(64, 16))
+    assert image.linear.shape == (16, 64, 3)
+
+
+# --- The lossless budget --------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def spheres_lossless():
+    return lossless_comparison("spheres", SPHERES_SIZE)
+
+
+@pytest.fixture(scope="module")
+def spheres_fixed():
+    return lossless_comparison("spheres", SPHERES_SIZE, "pow2-poly", criterion="absolute")
+
+
+def _independent_share(first, second) -> float:
+    steps = np.abs(first.astype(np.int16) - second.astype(np.int16)).max(axis=2)
+    return float(np.count_nonzero(steps > 1)) / steps.size
+
+
+def test_the_share_off_is_recomputed_from_the_two_images(spheres_lossless, spheres_fixed):
+    for result in (spheres_lossless, spheres_fixed):
+        first, second = result["approximation"].srgb8, result["exact"].srgb8
+        assert result["share"] == _independent_share(first, second)
+        assert result["largest_step"] == int(
+            np.abs(first.astype(np.int16) - second.astype(np.int16)).max()
+        )
+
+
+def test_each_spheres_best_formula_is_lossless(spheres_lossless):
+    assert spheres_lossless["share"] == 0.0
+    assert spheres_lossless["mesh_shares"] == [0.0] * 5
+    for n, lobe in zip(spheres_lossless["exponents"], spheres_lossless["lobes"], strict=True):
+        chosen = best(n, max_multiplications=5, criterion="absolute")
+        assert (lobe["method"], lobe["options"]) == (chosen.method, chosen.options)
+
+
+def test_the_fixed_column_differs_on_the_first_sphere_only(spheres_fixed):
+    counts = spheres_fixed["mesh_counts"]
+    assert counts[0] > 0
+    assert counts[1:] == [0, 0, 0, 0]  # n = 4: the lobe is exact there
+    assert sum(counts) == sum(spheres_fixed["column_counts"])
+
+
+def test_share_off_and_steps_of_small_images():
+    a = np.zeros((2, 2, 3), dtype=np.uint8)
+    b = a.copy()
+    b[0, 0, 2] = 2
+    b[1, 1, 0] = 1
+    assert difference_steps(a, b).tolist() == [[2, 0], [0, 1]]
+    assert share_off(a, b) == 0.25
+    assert share_off(a, b, np.array([[True, False], [False, False]])) == 1.0
+
+
+# --- The driver's pow -----------------------------------------------------------------------
+
+
+def test_driver_inputs_hold_the_even_grid_and_the_values_below_one():
+    t = driver_pow.driver_inputs()
+    assert t.dtype == np.float32
+    assert np.all(np.diff(t) > 0)
+    below = np.float32(1.0) - np.arange(1, 4097, dtype=np.float32) * np.float32(2.0**-24)
+    assert np.isin(below, t).all()
+    assert t[0] == 0.0 and t[-1] == 1.0
+
+
+def test_the_drivers_pow_error_is_measured_against_numpy():
+    available, reason = gl_available()
+    if not available:
+        pytest.skip(reason)
+    from specshade.gl import evaluate_expression
+
+    t = driver_pow.driver_inputs()
+    values = evaluate_expression("pow(x, 64.0)", t).astype(np.float64)
+    exact = t.astype(np.float64) ** 64
+    expected = float(np.max(np.abs(np.where(t > 0, values, 0.0) - exact)))
+    assert driver_pow.driver_pow_error(64.0, t) == pytest.approx(expected, rel=1e-12, abs=1e-12)
+    assert 0.0 < expected < 1e-3
+
+
+def test_the_float32_formula_error_is_close_to_its_float64_error():
+    row = driver_pow.float32_formula_error(64.0, 5)
+    chosen = best(64, max_multiplications=5, criterion="absolute")
+    assert (row["method"], row["options"]) == (chosen.method, chosen.options)
+    assert row["multiplications"] <= 5
+    # float32 rounding adds little to the fit's own error.
+    assert row["float32_error"] == pytest.approx(row["float64_error"], rel=0.05)
+
+
+def test_without_gl_the_comparison_says_so(monkeypatch):
+    import specshade.gl
+
+    monkeypatch.setattr(specshade.gl, "gl_available", lambda: (False, "no EGL here"))
+    result = driver_pow.driver_comparison(exponents=(16,), budgets=(5,), jobs=1)
+    assert result["renderer"] is None and result["reason"] == "no EGL here"
+    (row,) = result["rows"]
+    assert row["driver"] is None
+    assert row["formulas"][0]["closer"] is None
+    assert row["formulas"][0]["float32_error"] < 1e-6
