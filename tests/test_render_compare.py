@@ -95,3 +95,13 @@ def test_compare_refuses_a_file_as_folder(tmp_path):
     target.write_text("")
     with pytest.raises(ValueError, match="not a folder"):
         compare("sphere", ["exact"], 32, target, size=SIZE)
+
+
+def test_one_8_bit_step_is_not_more_than_one_step():
+    reference = np.arange(256, dtype=np.float64)[:255].reshape(15, 17, 1).repeat(3, axis=2)
+    image = reference + 1.0
+    values = image_metrics(reference / 255.0, image / 255.0)
+    assert values["share_off_by_more_than_1_255"] == 0.0
+    image[0, 0, 1] += 1.0
+    values = image_metrics(reference / 255.0, image / 255.0)
+    assert values["share_off_by_more_than_1_255"] == pytest.approx(1 / 255)

@@ -34,6 +34,9 @@ REFERENCE_METHOD = "exact"
 SHEET_NAME = "contact_sheet.png"
 METRICS_NAME = "metrics.json"
 ONE_STEP = 1.0 / 255.0
+# One step of 8-bit values divided by 255 is a/255 - b/255, which rounding can put a few
+# ulps above 1/255: a pixel one step off is not off by more than one step.
+OFF_THRESHOLD = ONE_STEP * (1.0 + 1e-9)
 # SSIM's 7 x 7 window needs images at least that large.
 MIN_COMPARE_SIDE = 7
 
@@ -82,7 +85,7 @@ def image_metrics(reference: np.ndarray, image: np.ndarray) -> dict:
         "mean_abs_error": float(difference.mean()),
         "psnr": psnr,
         "ssim": ssim,
-        "share_off_by_more_than_1_255": float(np.mean(difference.max(axis=2) > ONE_STEP)),
+        "share_off_by_more_than_1_255": float(np.mean(difference.max(axis=2) > OFF_THRESHOLD)),
     }
 
 
