@@ -92,8 +92,9 @@ def test_measure_all_keeps_results_and_forgets_them_when_the_code_changes(tmp_pa
     assert measure_cache.measure_all(_record, [(3, 4), (5, 6)], cache=cache, jobs=1) == [7, 11]
     assert _record.calls == [(1, 2), (3, 4), (5, 6)]
     stored = json.loads(cache.read_text(encoding="utf-8"))
-    assert stored["fingerprint"] == measure_cache.code_fingerprint()
-    monkeypatch.setattr(measure_cache, "code_fingerprint", lambda: "other code")
+    assert stored["fingerprint"] == measure_cache.code_fingerprint(_record)
+    assert measure_cache.code_fingerprint(_record) != measure_cache.code_fingerprint()
+    monkeypatch.setattr(measure_cache, "code_fingerprint", lambda function=None: "other code")
     assert measure_cache.measure_all(_record, [(1, 2)], cache=cache, jobs=1) == [3]
     assert _record.calls[-1] == (1, 2)
 

@@ -1,12 +1,17 @@
-r"""Beyond the paper: error against multiplications for every family, and the two targets.
+r"""Beyond the paper: error against multiplications for every method, and the two targets.
 
-* :func:`frontier`: for one ``n`` and criterion, the smallest error each family reaches
-  within $M$ multiplications, $M = 1..6$ (the paper's methods beside the new families);
+* :func:`frontier` (one ``n`` and criterion) and :func:`frontier_grid` (several, every
+  formula measured once, in parallel, with an optional cache on disk): for each method of
+  :data:`FAMILY_GROUPS` (the new families, ``pow2-linear``, ``chebyshev`` and the paper's
+  methods), the smallest error of its formulas within $M$ multiplications, $M = 1..6$;
+  :func:`best_per_budget` picks the best of them per budget, :func:`figure_family_frontier`
+  draws them;
 * :func:`target_sweep`: over every integer ``n`` in [1, 1024], the largest error of the
   best tabulated ``pow2-poly`` at four multiplications (relative) and five (absolute), in
   float64 and in float32 evaluation.
 
-Every error is measured on the formula (:func:`specshade.fitting.families.measure_lobe`);
+Every error is measured on the formula (:func:`specshade.fitting.families.measure_lobe`),
+every multiplication count by the operation counter (:func:`specshade.operation_counts`);
 float32 errors evaluate :func:`specshade.specular` on float32 cosines against float64
 $t^n$ on a dense grid.
 """

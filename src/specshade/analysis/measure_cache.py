@@ -4,13 +4,14 @@
 calls over the cores (:class:`joblib.Parallel`) and, given a cache file, keeps each result
 under its arguments there. The file is stamped with a fingerprint of the code that the
 results depend on (:func:`code_fingerprint`: the specshade version and the text of the
-lobes, the fitters and the operation counter); a file with another stamp is ignored, so
-that a changed fitter is never read from an old cache.
+lobes, the fitters, the operation counter and the measuring function's module); a file
+with another stamp is ignored, so that a changed fitter is never read from an old cache.
 """
 
 from __future__ import annotations
 
 import hashlib
+import inspect
 import json
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -25,15 +26,20 @@ __all__ = ["code_fingerprint", "measure_all"]
 _FINGERPRINTED = ("lobes", "fitting", "_ops.py", "defaults.py", "analysis/opcount.py")
 
 
-def code_fingerprint() -> str:
+def code_fingerprint(function: Callable | None = None) -> str:
     """A hex digest of the specshade version and of the code that fits and measures lobes.
+
+    Parameters
+    ----------
+    function
+        A measuring function whose module's text is taken in too, or ``None``.
 
     Returns
     -------
     str
         The SHA-256 of the version and of the bytes of every file of the lobes and fitting
-        packages (their shipped tables included), ``_ops.py``, ``defaults.py`` and
-        ``analysis/opcount.py``.
+        packages (their shipped tables included), ``_ops.py``, ``defaults.py``,
+        ``analysis/opcount.py`` and the module of ``function``.
 
     Examples
     --------
@@ -42,12 +48,15 @@ def code_fingerprint() -> str:
     """
     root = Path(__file__).resolve().parent.parent
     digest = hashlib.sha256(__version__.encode())
-    for name in _FINGERPRINTED:
-        path = root / name
+    try:
+        source = inspect.getsourcefile(function) if function is not None else None
+    except TypeError:  # a built-in function has no source file
+        source = None
+    for path in [root / name for name in _FINGERPRINTED] + ([Path(source)] if source else []):
         files = sorted(path.rglob("*")) if path.is_dir() else [path]
         for file in files:
             if file.is_file() and file.suffix in (".py", ".json"):
-                digest.update(str(file.relative_to(root)).encode())
+                digest.update(file.name.encode())
                 digest.update(file.read_bytes())
     return digest.hexdigest()
 
@@ -99,7 +108,7 @@ def measure_all(
     """
     from joblib import Parallel, delayed
 
-    fingerprint = code_fingerprint()
+    fingerprint = code_fingerprint(function)
     path = None if cache is None else Path(cache)
     entries = _read_cache(path, fingerprint)
     name = f"{function.__module__}.{function.__qualname__}"
