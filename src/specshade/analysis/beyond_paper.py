@@ -167,7 +167,8 @@ def _lossless_data(scene, lobe, result) -> dict:
 
 
 def _spheres_note(fixed: dict) -> str:
-    counts, columns = fixed["mesh_counts"], fixed["column_counts"]
+    counts = ", ".join(str(count) for count in fixed["mesh_counts"])
+    columns = ", ".join(str(count) for count in fixed["column_counts"])
     return (
         "<p>With one column for every sphere, the differing pixels lie on the spheres "
         f"whose lobe is poor at their exponent: {counts} pixels per sphere (n = "
