@@ -21,6 +21,7 @@ float64 (:func:`specshade.fitting.families.measure_lobe`). The smallest error un
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cache
 
 from .._validation import short_repr, validate_epicenter, validate_exponent
 from ..defaults import EPICENTER
@@ -331,7 +332,6 @@ def best_choice(
     >>> choose(16.0)[0], choose(16.0)[1]["squarings"]
     ('pow2-poly', 3)
     """
-    from functools import cache
 
     m = _check_budget("max_multiplications", max_multiplications)
     d = _check_budget("max_divisions", max_divisions)

@@ -16,14 +16,14 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 
+from ..lobes import canonical_name
+
 __all__ = ["LobeChoice", "lobe_record", "lobes_per_exponent"]
 
 LobeChoice = Callable[[float], "str | tuple[str, Mapping]"]
 
 
 def _checked_choice(value, exponent: float) -> tuple[str, dict]:
-    from ..lobes import canonical_name
-
     if isinstance(value, str):
         return canonical_name(value), {}
     if (
@@ -64,8 +64,6 @@ def lobes_per_exponent(method, exponents, options: Mapping) -> list[tuple[str, d
         For an unknown method, options beside a lobe choice, or a choice that gives neither
         a name nor a pair.
     """
-    from ..lobes import canonical_name
-
     if callable(method):
         if options:
             raise ValueError(
