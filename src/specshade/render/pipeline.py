@@ -25,6 +25,9 @@ from .raster import clip_and_set_up, rasterize, vertex_stage
 from .shading import (
     LIGHT_DIRECTIONAL,
     LIGHT_POINT,
+    MeshArrays,
+    ShadingModel,
+    ShadingPoints,
     energy_normalization,
     interpolate_colors,
     kernels_for,
@@ -140,8 +143,7 @@ def render(
     set_up_at = time.perf_counter()
     triangle_id = rasterize_frame(frame, screen)
     rasterized_at = time.perf_counter()
-    raster = RasterOutputs.of(screen, triangle_id, geometry.triangles)
-    linear = shade(frame, geometry, lobe_set_up, raster)
+    linear = shade(frame, geometry, lobe_set_up, screen, triangle_id)
     times = (started, prepared_at, set_up_at, rasterized_at, time.perf_counter())
     info = frame_info(frame, geometry, lobe_set_up, screen, triangle_id, times, options, normalize)
     return RenderResult(linear, frame.camera, frame.scene.labels, info)
@@ -149,20 +151,6 @@ def render(
 
 # ---------------------------------------------------------------------------------------------
 # The stages.
-
-
-class ShadingModel(NamedTuple):
-    """The Blinn-Phong model's per-frame values, in the order the shading kernels take them."""
-
-    diffuse: np.ndarray  # (materials, 3), linear RGB
-    specular: np.ndarray  # (materials, 3), k_s times the specular colour
-    normalization: np.ndarray  # (materials,), the energy normalization of each exponent
-    ambient: np.ndarray  # (3,)
-    light_kind: np.ndarray  # (lights,), LIGHT_DIRECTIONAL or LIGHT_POINT
-    light_vector: np.ndarray  # (lights, 3), world coordinates
-    light_strength: np.ndarray  # (lights, 3), colour times intensity
-    reflected_cosine: bool  # t = R.V rather than N.H
-    normalize: bool
 
 
 class LobeSetUp(NamedTuple):
@@ -174,25 +162,6 @@ class LobeSetUp(NamedTuple):
     shade_points: object
     constants: tuple
     model: ShadingModel
-
-
-class RasterOutputs(NamedTuple):
-    """What the rasterizer leaves for the fragment stage, in the kernels' order."""
-
-    triangle_id: np.ndarray  # (H, W), -1 where no triangle covers the pixel
-    x: np.ndarray  # screen coordinates of the set-up triangles' corners
-    y: np.ndarray
-    inverse_w: np.ndarray
-    corner_weights: np.ndarray
-    source_face: np.ndarray  # the scene triangle each set-up triangle comes from
-    state: np.ndarray
-    triangles: np.ndarray  # the scene's triangles (vertex indices)
-
-    @classmethod
-    def of(cls, screen, triangle_id: np.ndarray, triangles: np.ndarray) -> RasterOutputs:
-        """The outputs of a raster of the set-up triangles ``screen``."""
-        return cls(triangle_id, screen.x, screen.y, screen.inverse_w, screen.corner_weights,
-                   screen.source_face, screen.state, triangles)  # fmt: skip
 
 
 def set_up_lobe(frame, geometry, method, n, normalize, options) -> LobeSetUp:
@@ -261,7 +230,7 @@ def frame_info(
         "normalize": bool(normalize),
         "size": (frame.width, frame.height),
         "triangles": int(len(geometry.triangles)),
-        "screen_triangles": int(len(screen)),
+        "screen_triangles": int(len(screen.source_face)),
         "covered_pixels": int(np.count_nonzero(triangle_id >= 0)),
         "seconds": {
             "prepare": prepared_at - started,
@@ -273,8 +242,9 @@ def frame_info(
     }
 
 
-def shade(frame, geometry, lobe: LobeSetUp, raster: RasterOutputs) -> np.ndarray:
-    """The fragment stage: the frame's linear RGB, ``(H, W, 3)`` float32."""
+def shade(frame, geometry, lobe: LobeSetUp, screen, triangle_id) -> np.ndarray:
+    """The fragment stage: the frame's linear RGB, ``(H, W, 3)`` float32, from the set-up
+    triangles ``screen`` and the rasterizer's ``triangle_id``."""
     linear = np.empty((frame.height, frame.width, 3), dtype=np.float32)
     eye = np.asarray(frame.camera.eye, dtype=np.float64)  # world coordinates
     background = np.asarray(frame.scene.background, dtype=np.float64)
@@ -282,14 +252,18 @@ def shade(frame, geometry, lobe: LobeSetUp, raster: RasterOutputs) -> np.ndarray
         run_in_parallel(
             lobe.shade_pixels,
             frame.height,
-            *raster,
-            geometry.positions,
-            geometry.normals,
-            geometry.plane_normals,
-            geometry.material_of_face,
+            triangle_id,
+            screen,
+            MeshArrays(
+                geometry.triangles,
+                geometry.positions,
+                geometry.normals,
+                geometry.plane_normals,
+                geometry.material_of_face,
+            ),
             eye,
             background,
-            *lobe.model,
+            lobe.model,
             linear,
             *lobe.constants,
             interleave=True,
@@ -310,11 +284,9 @@ def shade(frame, geometry, lobe: LobeSetUp, raster: RasterOutputs) -> np.ndarray
     run_in_parallel(
         lobe.shade_points,
         len(points),
-        np.ascontiguousarray(points),
-        np.ascontiguousarray(normals),
-        materials,
+        ShadingPoints(np.ascontiguousarray(points), np.ascontiguousarray(normals), materials),
         eye,
-        *lobe.model,
+        lobe.model,
         colors,
         *lobe.constants,
     )
@@ -322,7 +294,9 @@ def shade(frame, geometry, lobe: LobeSetUp, raster: RasterOutputs) -> np.ndarray
     run_in_parallel(
         interpolate_colors,
         frame.height,
-        *raster,
+        triangle_id,
+        screen,
+        geometry.triangles,
         colors if per_vertex else unused,
         unused if per_vertex else colors,
         per_vertex,

@@ -36,6 +36,7 @@ near plane are cut away, never projected (no division by a $w_c \le 0$).
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -191,12 +192,7 @@ def _emit_clipped(
     width,
     height,
     cull_back,
-    screen_x,
-    screen_y,
-    inverse_w,
-    corner_weights,
-    source_face,
-    state,
+    screen,
 ):
     half_width = 0.5 * width
     half_height = 0.5 * height
@@ -207,107 +203,80 @@ def _emit_clipped(
             continue
         i0, i1, i2 = triangles[face, 0], triangles[face, 1], triangles[face, 2]
         if emitted == 1 and _all_inside(clip, i0, i1, i2, near, guard):
-            _emit_one(
-                clip,
-                i0,
-                i1,
-                i2,
-                start,
-                face,
-                half_width,
-                half_height,
-                cull_back,
-                screen_x,
-                screen_y,
-                inverse_w,
-                corner_weights,
-                source_face,
-                state,
-            )
+            _emit_one(clip, i0, i1, i2, start, face, half_width, half_height, cull_back, screen)
             continue
         poly = np.empty((_MAX_POLYGON, 6))
         scratch = np.empty((_MAX_POLYGON, 6))
         _clip_polygon(clip, i0, i1, i2, near, guard, poly, scratch)
         for fan in range(emitted):
             slot = start + fan
-            source_face[slot] = face
+            screen.source_face[slot] = face
             for k in range(3):
                 vertex = 0 if k == 0 else fan + k
-                w = poly[vertex, 2]
-                inverse = 1.0 / w
-                # Screen coordinates, y down, in pixels: pixel (i, j) covers [i, i+1) x [j, j+1).
-                screen_x[slot, k] = _snap((poly[vertex, 0] * inverse + 1.0) * half_width)
-                screen_y[slot, k] = _snap((1.0 - poly[vertex, 1] * inverse) * half_height)
-                inverse_w[slot, k] = inverse
+                _project_corner(screen, slot, k, poly, vertex, half_width, half_height)
                 for j in range(3):
-                    corner_weights[slot, k, j] = poly[vertex, 3 + j]
-            _orient(slot, cull_back, screen_x, screen_y, inverse_w, corner_weights, state)
+                    screen.corner_weights[slot, k, j] = poly[vertex, 3 + j]
+            _orient(slot, cull_back, screen)
 
 
 @njit(cache=True, inline="always")
-def _emit_one(
-    clip,
-    i0,
-    i1,
-    i2,
-    slot,
-    face,
-    half_width,
-    half_height,
-    cull_back,
-    screen_x,
-    screen_y,
-    inverse_w,
-    corner_weights,
-    source_face,
-    state,
-):
+def _emit_one(clip, i0, i1, i2, slot, face, half_width, half_height, cull_back, screen):
     """The common case: a triangle wholly inside the clip window, emitted as it is."""
-    source_face[slot] = face
+    screen.source_face[slot] = face
     for k in range(3):
         index = (i0, i1, i2)[k]
-        inverse = 1.0 / clip[index, 2]
-        screen_x[slot, k] = _snap((clip[index, 0] * inverse + 1.0) * half_width)
-        screen_y[slot, k] = _snap((1.0 - clip[index, 1] * inverse) * half_height)
-        inverse_w[slot, k] = inverse
+        _project_corner(screen, slot, k, clip, index, half_width, half_height)
         for j in range(3):
-            corner_weights[slot, k, j] = 1.0 if j == k else 0.0
-    _orient(slot, cull_back, screen_x, screen_y, inverse_w, corner_weights, state)
+            screen.corner_weights[slot, k, j] = 1.0 if j == k else 0.0
+    _orient(slot, cull_back, screen)
 
 
 @njit(cache=True, inline="always")
-def _orient(slot, cull_back, screen_x, screen_y, inverse_w, corner_weights, state):
+def _project_corner(screen, slot, k, points, row, half_width, half_height):
+    """Corner ``k`` of screen triangle ``slot``: ``points[row]`` begins with its clip
+    coordinates $(x_c, y_c, w_c)$; project, snap and store it."""
+    inverse = 1.0 / points[row, 2]
+    # Screen coordinates, y down, in pixels: pixel (i, j) covers [i, i+1) x [j, j+1).
+    screen.x[slot, k] = _snap((points[row, 0] * inverse + 1.0) * half_width)
+    screen.y[slot, k] = _snap((1.0 - points[row, 1] * inverse) * half_height)
+    screen.inverse_w[slot, k] = inverse
+
+
+@njit(cache=True, inline="always")
+def _orient(slot, cull_back, screen):
     """Record the facing, hide zero-area and culled triangles, reorder front faces."""
-    doubled_area = (screen_x[slot, 1] - screen_x[slot, 0]) * (
-        screen_y[slot, 2] - screen_y[slot, 0]
-    ) - (screen_y[slot, 1] - screen_y[slot, 0]) * (screen_x[slot, 2] - screen_x[slot, 0])
+    x = screen.x
+    y = screen.y
+    doubled_area = (x[slot, 1] - x[slot, 0]) * (y[slot, 2] - y[slot, 0]) - (
+        y[slot, 1] - y[slot, 0]
+    ) * (x[slot, 2] - x[slot, 0])
     if doubled_area == 0:
-        state[slot] = STATE_HIDDEN
+        screen.state[slot] = STATE_HIDDEN
         return
     # Counter-clockwise with y up is a negative area with y down.
     front = doubled_area < 0
     if not front and cull_back:
-        state[slot] = STATE_HIDDEN
+        screen.state[slot] = STATE_HIDDEN
         return
-    state[slot] = STATE_FRONT if front else STATE_BACK
+    screen.state[slot] = STATE_FRONT if front else STATE_BACK
     if front:  # reorder to the one orientation the rasterizer walks
-        _swap_corners(slot, screen_x, screen_y, inverse_w, corner_weights)
+        _swap_corners(slot, screen)
 
 
 @njit(cache=True, inline="always")
-def _swap_corners(slot, screen_x, screen_y, inverse_w, corner_weights):
-    screen_x[slot, 1], screen_x[slot, 2] = screen_x[slot, 2], screen_x[slot, 1]
-    screen_y[slot, 1], screen_y[slot, 2] = screen_y[slot, 2], screen_y[slot, 1]
+def _swap_corners(slot, screen):
+    x, y, inverse_w, weights = screen.x, screen.y, screen.inverse_w, screen.corner_weights
+    x[slot, 1], x[slot, 2] = x[slot, 2], x[slot, 1]
+    y[slot, 1], y[slot, 2] = y[slot, 2], y[slot, 1]
     inverse_w[slot, 1], inverse_w[slot, 2] = inverse_w[slot, 2], inverse_w[slot, 1]
     for j in range(3):
-        corner_weights[slot, 1, j], corner_weights[slot, 2, j] = (
-            corner_weights[slot, 2, j],
-            corner_weights[slot, 1, j],
-        )
+        weights[slot, 1, j], weights[slot, 2, j] = weights[slot, 2, j], weights[slot, 1, j]
 
 
-class ScreenTriangles:
+class ScreenTriangles(NamedTuple):
     """The set-up triangles: fixed-point corners and what the fragment stage needs.
+
+    The compiled kernels take it whole and read its arrays by name.
 
     Attributes
     ----------
@@ -325,16 +294,12 @@ class ScreenTriangles:
         ``(T,)`` int8: 0 hidden (zero area or culled), 1 front face, 2 back face.
     """
 
-    def __init__(self, x, y, inverse_w, corner_weights, source_face, state):
-        self.x = x
-        self.y = y
-        self.inverse_w = inverse_w
-        self.corner_weights = corner_weights
-        self.source_face = source_face
-        self.state = state
-
-    def __len__(self) -> int:
-        return len(self.source_face)
+    x: np.ndarray
+    y: np.ndarray
+    inverse_w: np.ndarray
+    corner_weights: np.ndarray
+    source_face: np.ndarray
+    state: np.ndarray
 
 
 def clip_and_set_up(clip, triangles, width, height, near, cull_back=False) -> ScreenTriangles:
@@ -346,12 +311,14 @@ def clip_and_set_up(clip, triangles, width, height, near, cull_back=False) -> Sc
     offsets = np.zeros(len(triangles) + 1, dtype=np.int64)
     np.cumsum(counts, out=offsets[1:])
     total = int(offsets[-1])
-    screen_x = np.empty((total, 3), dtype=np.int64)
-    screen_y = np.empty((total, 3), dtype=np.int64)
-    inverse_w = np.empty((total, 3), dtype=np.float64)
-    corner_weights = np.empty((total, 3, 3), dtype=np.float64)
-    source_face = np.empty(total, dtype=np.int64)
-    state = np.empty(total, dtype=np.int8)
+    screen = ScreenTriangles(
+        x=np.empty((total, 3), dtype=np.int64),
+        y=np.empty((total, 3), dtype=np.int64),
+        inverse_w=np.empty((total, 3), dtype=np.float64),
+        corner_weights=np.empty((total, 3, 3), dtype=np.float64),
+        source_face=np.empty(total, dtype=np.int64),
+        state=np.empty(total, dtype=np.int8),
+    )
     run_in_parallel(
         _emit_clipped,
         len(triangles),
@@ -363,14 +330,9 @@ def clip_and_set_up(clip, triangles, width, height, near, cull_back=False) -> Sc
         int(width),
         int(height),
         bool(cull_back),
-        screen_x,
-        screen_y,
-        inverse_w,
-        corner_weights,
-        source_face,
-        state,
+        screen,
     )
-    return ScreenTriangles(screen_x, screen_y, inverse_w, corner_weights, source_face, state)
+    return screen
 
 
 def screen_triangles_from_pixels(points, triangles=None) -> ScreenTriangles:
@@ -397,14 +359,34 @@ def screen_triangles_from_pixels(points, triangles=None) -> ScreenTriangles:
     )
 
 
+class Bins(NamedTuple):
+    """Which triangles each band of rows meets (:func:`bin_triangles`).
+
+    Attributes
+    ----------
+    boxes
+        ``(T, 4)`` int64 pixel bounding box of each screen triangle: first and last column,
+        first and last row (-1 for a triangle that covers no pixel centre).
+    offsets
+        ``(B + 1,)`` int64: band ``b`` lists ``items[offsets[b]:offsets[b + 1]]``.
+    items
+        Triangle indices, band after band, in triangle order within each.
+    """
+
+    boxes: np.ndarray
+    offsets: np.ndarray
+    items: np.ndarray
+
+
 @njit(cache=True)
-def _bin(screen_x, screen_y, state, width, height, band_height):
+def _bin(screen, width, height, band_height):
+    screen_x, screen_y = screen.x, screen.y
     count = screen_x.shape[0]
     band_count = (height + band_height - 1) // band_height
     boxes = np.full((count, 4), -1, dtype=np.int64)  # first/last column, first/last row
     per_band = np.zeros(band_count + 1, dtype=np.int64)
     for t in range(count):
-        if state[t] == STATE_HIDDEN:
+        if screen.state[t] == STATE_HIDDEN:
             continue
         low_x = min(screen_x[t, 0], screen_x[t, 1], screen_x[t, 2])
         high_x = max(screen_x[t, 0], screen_x[t, 1], screen_x[t, 2])
@@ -432,12 +414,12 @@ def _bin(screen_x, screen_y, state, width, height, band_height):
         for band in range(boxes[t, 2] // band_height, boxes[t, 3] // band_height + 1):
             items[fill[band]] = t
             fill[band] += 1
-    return boxes, offsets, items
+    return Bins(boxes, offsets, items)
 
 
-def bin_triangles(screen: ScreenTriangles, width: int, height: int, band_height: int):
-    """``(boxes, offsets, items)``: pixel bounding boxes and, per band, its triangles."""
-    return _bin(screen.x, screen.y, screen.state, int(width), int(height), int(band_height))
+def bin_triangles(screen: ScreenTriangles, width: int, height: int, band_height: int) -> Bins:
+    """Pixel bounding boxes and, per band of ``band_height`` rows, the triangles it meets."""
+    return _bin(screen, int(width), int(height), int(band_height))
 
 
 @njit(cache=True, inline="always")
@@ -453,12 +435,8 @@ def _rasterize(
     first_band,
     end_band,
     step,
-    screen_x,
-    screen_y,
-    inverse_w,
-    boxes,
-    offsets,
-    items,
+    screen,
+    bins,
     band_height,
     depth,
     triangle_id,
@@ -466,6 +444,8 @@ def _rasterize(
     fragments,
 ):
     height, width = depth.shape
+    screen_x, screen_y, inverse_w = screen.x, screen.y, screen.inverse_w
+    boxes, offsets, items = bins
     for band in range(first_band, end_band, step):
         row_start = band * band_height
         row_end = min(row_start + band_height, height)
@@ -535,19 +515,15 @@ def rasterize(
     ``triangle_id`` is ``(H, W)`` int32, the index into ``screen`` (-1 where none);
     ``fragments`` counts, per pixel, the triangles that covered it (``None`` unless asked).
     """
-    boxes, offsets, items = bin_triangles(screen, width, height, band_height)
+    bins = bin_triangles(screen, width, height, band_height)
     depth = np.empty((height, width), dtype=np.float64)
     triangle_id = np.empty((height, width), dtype=np.int32)
     fragments = np.empty((height, width) if count_fragments else (1, 1), dtype=np.int32)
     run_in_parallel(
         _rasterize,
-        len(offsets) - 1,
-        screen.x,
-        screen.y,
-        screen.inverse_w,
-        boxes,
-        offsets,
-        items,
+        len(bins.offsets) - 1,
+        screen,
+        bins,
         int(band_height),
         depth,
         triangle_id,
@@ -559,9 +535,11 @@ def rasterize(
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def original_weights(t, px, py, screen_x, screen_y, inverse_w, corner_weights):
+def original_weights(t, px, py, screen):
     """Perspective-correct barycentric coordinates, in the original mesh triangle, of the
-    point of screen triangle ``t`` under the pixel centre ``(px, py)`` (1/256-pixel units)."""
+    point of :class:`ScreenTriangles` ``screen``'s triangle ``t`` under the pixel centre
+    ``(px, py)`` (1/256-pixel units)."""
+    screen_x, screen_y, inverse_w = screen.x, screen.y, screen.inverse_w
     x0 = float(screen_x[t, 0])
     x1 = float(screen_x[t, 1])
     x2 = float(screen_x[t, 2])
@@ -582,7 +560,7 @@ def original_weights(t, px, py, screen_x, screen_y, inverse_w, corner_weights):
     b0 = q0 * inverse_total
     b1 = q1 * inverse_total
     b2 = q2 * inverse_total
-    c = corner_weights
+    c = screen.corner_weights
     return (
         b0 * c[t, 0, 0] + b1 * c[t, 1, 0] + b2 * c[t, 2, 0],
         b0 * c[t, 0, 1] + b1 * c[t, 1, 1] + b2 * c[t, 2, 1],

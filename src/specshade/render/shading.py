@@ -47,6 +47,7 @@ from __future__ import annotations
 
 import math
 import threading
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -85,10 +86,45 @@ def energy_normalization(n: float, cosine: str) -> float:
     return (n + 8.0) / 8.0 if cosine == "half-vector" else (n + 2.0) / 2.0
 
 
+class ShadingModel(NamedTuple):
+    """The Phong reflection model's per-frame values; the kernels take it whole."""
+
+    diffuse: np.ndarray  # (materials, 3), linear RGB
+    specular: np.ndarray  # (materials, 3), k_s times the specular colour
+    normalization: np.ndarray  # (materials,), the energy normalization of each exponent
+    ambient: np.ndarray  # (3,)
+    light_kind: np.ndarray  # (lights,), LIGHT_DIRECTIONAL or LIGHT_POINT
+    light_vector: np.ndarray  # (lights, 3), world coordinates
+    light_strength: np.ndarray  # (lights, 3), colour times intensity
+    reflected_cosine: bool  # t = R.V rather than N.H
+    normalize: bool
+
+
+class MeshArrays(NamedTuple):
+    """The scene's meshes as the pixel kernels read them (world coordinates)."""
+
+    triangles: np.ndarray  # (F, 3) vertex indices
+    positions: np.ndarray  # (V, 3)
+    normals: np.ndarray  # (V, 3), unit
+    plane_normals: np.ndarray  # (F, 3), unit
+    material_of_face: np.ndarray  # (F,)
+
+
+class ShadingPoints(NamedTuple):
+    """Points the model is evaluated at once each: vertices (Gouraud) or centroids (flat)."""
+
+    positions: np.ndarray  # (P, 3), world coordinates
+    normals: np.ndarray  # (P, 3), unit
+    material: np.ndarray  # (P,)
+
+
 REFLECTION_SOURCE = '''
-def reflect(px, py, pz, nx, ny, nz, vx, vy, vz, m, diffuse, specular, normalization, ambient,
-            light_kind, light_vector, light_strength, phong_lobe, normalize_energy, {names}):
-    """The Phong reflection model at one point; all vectors in world coordinates, N and V unit."""
+def reflect(px, py, pz, nx, ny, nz, vx, vy, vz, m, model, {names}):
+    """The Phong reflection model at one point; all vectors in world coordinates, N and V unit.
+
+    ``model`` is a ShadingModel; ``m`` the material."""
+    diffuse, specular, ambient = model.diffuse, model.specular, model.ambient
+    light_kind, light_vector, strength = model.light_kind, model.light_vector, model.light_strength
     red = ambient[0] * diffuse[m, 0]
     green = ambient[1] * diffuse[m, 1]
     blue = ambient[2] * diffuse[m, 2]
@@ -113,7 +149,7 @@ def reflect(px, py, pz, nx, ny, nz, vx, vy, vz, m, diffuse, specular, normalizat
         n_dot_l = nx * lx + ny * ly + nz * lz
         if not n_dot_l > 0.0:  # the light is behind the surface: neither term
             continue
-        if phong_lobe:
+        if model.reflected_cosine:
             # t = R . V with R the mirror direction of L about N.
             t = 2.0 * n_dot_l * (nx * vx + ny * vy + nz * vz) - (lx * vx + ly * vy + lz * vz)
         else:
@@ -129,24 +165,20 @@ def reflect(px, py, pz, nx, ny, nz, vx, vy, vz, m, diffuse, specular, normalizat
             highlight = min(max(lobe(min(t, 1.0), {indexed}), 0.0), 1.0)
         else:
             highlight = 0.0
-        if normalize_energy:
-            highlight *= normalization[m] * n_dot_l
-        red += falloff * light_strength[i, 0] * (
-            diffuse[m, 0] * n_dot_l + specular[m, 0] * highlight)
-        green += falloff * light_strength[i, 1] * (
-            diffuse[m, 1] * n_dot_l + specular[m, 1] * highlight)
-        blue += falloff * light_strength[i, 2] * (
-            diffuse[m, 2] * n_dot_l + specular[m, 2] * highlight)
+        if model.normalize:
+            highlight *= model.normalization[m] * n_dot_l
+        red += falloff * strength[i, 0] * (diffuse[m, 0] * n_dot_l + specular[m, 0] * highlight)
+        green += falloff * strength[i, 1] * (diffuse[m, 1] * n_dot_l + specular[m, 1] * highlight)
+        blue += falloff * strength[i, 2] * (diffuse[m, 2] * n_dot_l + specular[m, 2] * highlight)
     return red, green, blue
 '''
 
 PIXELS_SOURCE = '''
-def shade_pixels(first_row, end_row, step, triangle_id, screen_x, screen_y, inverse_w,
-                 corner_weights, source_face, state, triangles, positions, normals, plane_normals,
-                 material_of_face, eye, background, diffuse, specular, normalization, ambient,
-                 light_kind, light_vector, light_strength, phong_lobe, normalize_energy, out,
+def shade_pixels(first_row, end_row, step, triangle_id, screen, mesh, eye, background, model, out,
                  {names}):
-    """Phong shading of rows ``range(first_row, end_row, step)``: the model at every pixel."""
+    """Phong shading of rows ``range(first_row, end_row, step)``: the model at every pixel.
+
+    ``screen`` holds the ScreenTriangles, ``mesh`` the MeshArrays."""
     width = triangle_id.shape[1]
     for y in range(first_row, end_row, step):
         for x in range(width):
@@ -156,35 +188,28 @@ def shade_pixels(first_row, end_row, step, triangle_id, screen_x, screen_y, inve
                 out[y, x, 1] = background[1]
                 out[y, x, 2] = background[2]
                 continue
-            sx, sy, sz, nx, ny, nz, face = surface_at(
-                t, x, y, screen_x, screen_y, inverse_w, corner_weights, source_face, state,
-                triangles, positions, normals, plane_normals)
+            sx, sy, sz, nx, ny, nz, face = surface_at(t, x, y, screen, mesh)
             vx, vy, vz = towards(eye, sx, sy, sz, nx, ny, nz)
             red, green, blue = reflect(
-                sx, sy, sz, nx, ny, nz, vx, vy, vz, material_of_face[face], diffuse, specular,
-                normalization, ambient, light_kind, light_vector, light_strength, phong_lobe,
-                normalize_energy, {names})
+                sx, sy, sz, nx, ny, nz, vx, vy, vz, mesh.material_of_face[face], model, {names})
             out[y, x, 0] = red
             out[y, x, 1] = green
             out[y, x, 2] = blue
 
 
-def shade_points(first, end, step, points, point_normals, point_material, eye, diffuse, specular,
-                 normalization, ambient, light_kind, light_vector, light_strength, phong_lobe,
-                 normalize_energy, out, {names}):
-    """The model at points ``range(first, end, step)``: vertices (Gouraud) or centroids (flat)."""
+def shade_points(first, end, step, points, eye, model, out, {names}):
+    """The model at ShadingPoints ``points`` ``range(first, end, step)``."""
+    point_normals = points.normals
     for i in range(first, end, step):
-        sx = points[i, 0]
-        sy = points[i, 1]
-        sz = points[i, 2]
+        sx = points.positions[i, 0]
+        sy = points.positions[i, 1]
+        sz = points.positions[i, 2]
         nx = point_normals[i, 0]
         ny = point_normals[i, 1]
         nz = point_normals[i, 2]
         vx, vy, vz = towards(eye, sx, sy, sz, nx, ny, nz)
         red, green, blue = reflect(
-            sx, sy, sz, nx, ny, nz, vx, vy, vz, point_material[i], diffuse, specular,
-            normalization, ambient, light_kind, light_vector, light_strength, phong_lobe,
-            normalize_energy, {names})
+            sx, sy, sz, nx, ny, nz, vx, vy, vz, points.material[i], model, {names})
         out[i, 0] = red
         out[i, 1] = green
         out[i, 2] = blue
@@ -192,33 +217,23 @@ def shade_points(first, end, step, points, point_normals, point_material, eye, d
 
 
 @njit(nogil=True, inline="always", error_model="numpy")
-def surface_at(
-    t,
-    x,
-    y,
-    screen_x,
-    screen_y,
-    inverse_w,
-    corner_weights,
-    source_face,
-    state,
-    triangles,
-    positions,
-    normals,
-    plane_normals,
-):
+def surface_at(t, x, y, screen, mesh):
     """Phong shading's interpolation at pixel ``(x, y)`` of screen triangle ``t``.
+
+    ``screen`` holds the :class:`~specshade.render.raster.ScreenTriangles`, ``mesh`` the
+    :class:`MeshArrays`.
 
     Returns the surface point and the renormalized interpolated normal (world coordinates,
     turned towards the viewer on a back face) and the mesh triangle's index.
     """
     px = float(x * SUBPIXEL + HALF_PIXEL)
     py = float(y * SUBPIXEL + HALF_PIXEL)
-    b0, b1, b2 = original_weights(t, px, py, screen_x, screen_y, inverse_w, corner_weights)
-    face = source_face[t]
-    i0 = triangles[face, 0]
-    i1 = triangles[face, 1]
-    i2 = triangles[face, 2]
+    b0, b1, b2 = original_weights(t, px, py, screen)
+    face = screen.source_face[t]
+    i0 = mesh.triangles[face, 0]
+    i1 = mesh.triangles[face, 1]
+    i2 = mesh.triangles[face, 2]
+    positions, normals = mesh.positions, mesh.normals
     sx = b0 * positions[i0, 0] + b1 * positions[i1, 0] + b2 * positions[i2, 0]
     sy = b0 * positions[i0, 1] + b1 * positions[i1, 1] + b2 * positions[i2, 1]
     sz = b0 * positions[i0, 2] + b1 * positions[i1, 2] + b2 * positions[i2, 2]
@@ -232,10 +247,10 @@ def surface_at(
         ny *= inverse
         nz *= inverse
     else:  # opposite vertex normals cancel: use the triangle's plane
-        nx = plane_normals[face, 0]
-        ny = plane_normals[face, 1]
-        nz = plane_normals[face, 2]
-    if state[t] == STATE_BACK:  # the back of a two-sided surface
+        nx = mesh.plane_normals[face, 0]
+        ny = mesh.plane_normals[face, 1]
+        nz = mesh.plane_normals[face, 2]
+    if screen.state[t] == STATE_BACK:  # the back of a two-sided surface
         nx = -nx
         ny = -ny
         nz = -nz
@@ -342,12 +357,7 @@ def interpolate_colors(
     end_row,
     step,
     triangle_id,
-    screen_x,
-    screen_y,
-    inverse_w,
-    corner_weights,
-    source_face,
-    state,
+    screen,
     triangles,
     vertex_colors,
     face_colors,
@@ -368,13 +378,11 @@ def interpolate_colors(
                 for c in range(3):
                     out[y, x, c] = background[c]
                 continue
-            face = source_face[t]
-            back = state[t] == STATE_BACK
+            face = screen.source_face[t]
+            back = screen.state[t] == STATE_BACK
             if per_vertex:
                 px = float(x * SUBPIXEL + HALF_PIXEL)
-                b0, b1, b2 = original_weights(
-                    t, px, py, screen_x, screen_y, inverse_w, corner_weights
-                )
+                b0, b1, b2 = original_weights(t, px, py, screen)
                 offset = vertex_count if back else 0
                 i0 = triangles[face, 0] + offset
                 i1 = triangles[face, 1] + offset
