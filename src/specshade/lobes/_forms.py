@@ -11,7 +11,7 @@ import numpy as np
 
 from .._ops import gather, jitable, literal, where_less
 from .._validation import real_as_float, short_repr
-from ._base import Prepared
+from ._base import Prepared, RuntimeForm
 
 
 @jitable
@@ -74,8 +74,7 @@ def squaring_floor(squarings: int) -> float:
 def pow2_schlick_form(t, c, squarings, floor):
     r"""$(t / (1 + c (1 - t)))^{2^j}$, $c = k - 1$: the quotient, flushed to 0 under
     ``floor`` (see :func:`squaring_floor`), then ``j`` squarings."""
-    one = literal(1.0, t)
-    q = t / (one + c * (one - t))
+    q = schlick_quotient(t, c)
     return square_repeatedly(where_less(q, floor, literal(0.0, t), q), squarings)
 
 
@@ -234,6 +233,19 @@ def fitted_form(method: str, parameter: float, squarings: int | None) -> Prepare
         arguments(parameter, squarings),
         {"k": parameter, "squarings": squarings, "power": 2**squarings},
     )
+
+
+def forms_of_n(formula, arguments, notes: tuple):
+    """``(prepare, runtime)`` of a method without options whose constants are
+    ``arguments(n)`` alone; ``notes`` describe them for the run-time form."""
+
+    def prepare(n: float) -> Prepared:
+        return Prepared(formula, arguments(n), {})
+
+    def runtime() -> RuntimeForm:
+        return RuntimeForm(formula, arguments, {}, notes)
+
+    return prepare, runtime
 
 
 def interpolated_row(table, n, first_n: float = 1.0) -> tuple:

@@ -10,7 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._base import LobeMethod, Prepared, RuntimeForm
+from ._base import LobeMethod
+from ._forms import forms_of_n
 
 
 def exact_formula(t, n):
@@ -18,17 +19,12 @@ def exact_formula(t, n):
     return np.power(t, n)
 
 
-def _prepare(n: float) -> Prepared:
-    return Prepared(exact_formula, exact_arguments(n), {})
-
-
 def exact_arguments(n):
     """The formula's constant: ``n`` itself."""
     return (n,)
 
 
-def _runtime() -> RuntimeForm:
-    return RuntimeForm(exact_formula, exact_arguments, {}, ("n: the exponent itself.",))
+_prepare, _runtime = forms_of_n(exact_formula, exact_arguments, ("n: the exponent itself.",))
 
 
 METHOD = LobeMethod(

@@ -18,38 +18,10 @@ Lyon (1993), Apple Technical Report #43; the fitted slope is specshade's own.
 
 from __future__ import annotations
 
-from ..defaults import EPICENTER
-from ._base import LobeMethod, Prepared
-from ._forms import fitted_form
-from .pow2_schlick import (
-    DEFAULT_MAX_SQUARINGS,
-    DEFAULT_TARGET_ERROR,
-    POW2_OPTIONS,
-    prepare_pow2,
-    runtime_pow2,
-)
+from ._base import LobeMethod
+from .pow2_schlick import POW2_OPTIONS, pow2_forms
 
-
-def _prepare(
-    n: float,
-    squarings: int | None = None,
-    k: float | None = None,
-    target_error: float = DEFAULT_TARGET_ERROR,
-    max_squarings: int = 5,
-    epicenter: float = EPICENTER,
-) -> Prepared:
-    k, j = prepare_pow2("pow2-linear", n, k, squarings, target_error, max_squarings, epicenter)
-    return fitted_form("pow2-linear", k, j)
-
-
-def _runtime(
-    squarings=None,
-    k=None,
-    target_error=DEFAULT_TARGET_ERROR,
-    max_squarings=DEFAULT_MAX_SQUARINGS,
-    epicenter=EPICENTER,
-):
-    return runtime_pow2("pow2-linear", squarings, k, target_error, max_squarings, epicenter)
+_prepare, _runtime = pow2_forms("pow2-linear")
 
 
 METHOD = LobeMethod(

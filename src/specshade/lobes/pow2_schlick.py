@@ -109,26 +109,34 @@ def runtime_pow2(name, squarings, k, target_error, max_squarings, epicenter):
     )
 
 
-def _runtime(
-    squarings=None,
-    k=None,
-    target_error=DEFAULT_TARGET_ERROR,
-    max_squarings=DEFAULT_MAX_SQUARINGS,
-    epicenter=EPICENTER,
-) -> RuntimeForm:
-    return runtime_pow2("pow2-schlick", squarings, k, target_error, max_squarings, epicenter)
+def pow2_forms(name: str):
+    """``(prepare, runtime)`` of ``pow2-schlick`` or ``pow2-linear``: the same options, the
+    same choice of ``j`` and fit of ``k`` (:func:`prepare_pow2`), the same run-time form."""
+
+    def prepare(
+        n: float,
+        squarings: int | None = None,
+        k: float | None = None,
+        target_error: float = DEFAULT_TARGET_ERROR,
+        max_squarings: int = DEFAULT_MAX_SQUARINGS,
+        epicenter: float = EPICENTER,
+    ) -> Prepared:
+        k, j = prepare_pow2(name, n, k, squarings, target_error, max_squarings, epicenter)
+        return fitted_form(name, k, j)
+
+    def runtime(
+        squarings=None,
+        k=None,
+        target_error=DEFAULT_TARGET_ERROR,
+        max_squarings=DEFAULT_MAX_SQUARINGS,
+        epicenter=EPICENTER,
+    ) -> RuntimeForm:
+        return runtime_pow2(name, squarings, k, target_error, max_squarings, epicenter)
+
+    return prepare, runtime
 
 
-def _prepare(
-    n: float,
-    squarings: int | None = None,
-    k: float | None = None,
-    target_error: float = DEFAULT_TARGET_ERROR,
-    max_squarings: int = DEFAULT_MAX_SQUARINGS,
-    epicenter: float = EPICENTER,
-) -> Prepared:
-    k, j = prepare_pow2("pow2-schlick", n, k, squarings, target_error, max_squarings, epicenter)
-    return fitted_form("pow2-schlick", k, j)
+_prepare, _runtime = pow2_forms("pow2-schlick")
 
 
 METHOD = LobeMethod(

@@ -12,8 +12,8 @@ pp. 385-387, 1994.
 
 from __future__ import annotations
 
-from ._base import LobeMethod, Prepared, RuntimeForm
-from ._forms import schlick_quotient
+from ._base import LobeMethod
+from ._forms import forms_of_n, schlick_quotient
 
 
 def schlick_arguments(n):
@@ -21,12 +21,7 @@ def schlick_arguments(n):
     return (n - 1.0,)
 
 
-def _prepare(n: float) -> Prepared:
-    return Prepared(schlick_quotient, schlick_arguments(n), {})
-
-
-def _runtime() -> RuntimeForm:
-    return RuntimeForm(schlick_quotient, schlick_arguments, {}, ("c = n - 1.",))
+_prepare, _runtime = forms_of_n(schlick_quotient, schlick_arguments, ("c = n - 1.",))
 
 
 METHOD = LobeMethod(
