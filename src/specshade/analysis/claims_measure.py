@@ -14,14 +14,9 @@ facts are three flat modules beside the others of :mod:`specshade.analysis`, rat
 ``claims`` package, so that ``specshade.analysis.claims`` stays the one module to import,
 with the path and names it always had.
 
-Every error figure is the maximum relative error $\max |f(t)/t^n - 1|$ on the epicenter
-$t^n \in [0.6, 1]$, as in the paper. A claim checks the paper's range of exponents where it
-is cheap (the error sweeps) and a few exponents where it is not (``*_N`` below, specshade's
-choice).
-
-References
-----------
-The source paper (see the project's notes on it); Schlick (1994); Lyon (1993).
+Error figures and references are those of :mod:`specshade.analysis.claims`. A claim checks
+the paper's range of exponents where it is cheap (the error sweeps) and a few exponents where
+it is not (``*_N`` below, specshade's choice).
 """
 
 from __future__ import annotations

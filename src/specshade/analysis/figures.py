@@ -393,14 +393,19 @@ def figure_error_vs_n(n_values=None):
     for name in _approximations():
         errors = [max(fit(name, int(n)).max_relative_error, ERROR_FLOOR) for n in n_values]
         ax.plot(n_values, errors, marker=".", label=name)
+    _style_error_against_n(ax, "error of every approximation against n (default options)", 8)
+    return figure, axes
+
+
+def _style_error_against_n(ax, title: str, legend_size: int) -> None:
+    """Log-log axes of the maximum relative error on the epicenter against $n$."""
     ax.set_xscale("log", base=2)
     ax.set_yscale("log")
     ax.set_xlabel("specular exponent n")
     ax.set_ylabel("max relative error on t^n in [0.6, 1]")
-    ax.set_title("error of every approximation against n (default options)")
-    ax.legend(fontsize=8, ncol=2)
+    ax.set_title(title)
+    ax.legend(fontsize=legend_size, ncol=2)
     ax.grid(True, alpha=0.3, which="both")
-    return figure, axes
 
 
 def figure_pow2_families():
@@ -415,13 +420,9 @@ def figure_pow2_families():
         for method, style in (("pow2-schlick", "-"), ("pow2-linear", "--")):
             errors = [max(fitted(method, int(n), j)[1], ERROR_FLOOR) for n in PAPER_N]
             ax.plot(PAPER_N, errors, linestyle=style, color=color, label=f"{method}, j = {j}")
-    ax.set_xscale("log", base=2)
-    ax.set_yscale("log")
-    ax.set_xlabel("specular exponent n")
-    ax.set_ylabel("max relative error on t^n in [0.6, 1]")
-    ax.set_title("pow2-schlick (solid) vs pow2-linear (dashed) at each number of squarings j")
-    ax.legend(fontsize=7, ncol=2)
-    ax.grid(True, alpha=0.3, which="both")
+    _style_error_against_n(
+        ax, "pow2-schlick (solid) vs pow2-linear (dashed) at each number of squarings j", 7
+    )
     return figure, axes
 
 

@@ -29,12 +29,8 @@ def max_absolute_error(method: str, n, **options) -> float:
 
     Parameters
     ----------
-    method : str
-        A method name, in any spelling that :func:`specshade.canonical_name` accepts.
-    n : float
-        Specular exponent, within the method's range.
-    **options
-        The method's own options.
+    method, n, **options
+        As for :func:`specshade.prepare`.
 
     Returns
     -------
@@ -44,7 +40,7 @@ def max_absolute_error(method: str, n, **options) -> float:
     Raises
     ------
     ValueError
-        For an unknown method or option, an invalid option value or an ``n`` out of range.
+        As :func:`specshade.prepare` raises it.
 
     Examples
     --------
@@ -62,15 +58,11 @@ def periphery(method: str, n, epicenter: float = EPICENTER, **options) -> dict:
 
     Parameters
     ----------
-    method : str
-        A method name, in any spelling that :func:`specshade.canonical_name` accepts.
-    n : float
-        Specular exponent, within the method's range.
+    method, n, **options
+        As for :func:`specshade.prepare`.
     epicenter : float, default 0.6
         The epicenter's lower bound $y_e$, in [1e-10, 1); the periphery is $t^n < y_e$.
         Methods that take an ``epicenter`` option are prepared with it.
-    **options
-        The method's own options.
 
     Returns
     -------
@@ -81,8 +73,7 @@ def periphery(method: str, n, epicenter: float = EPICENTER, **options) -> dict:
     Raises
     ------
     ValueError
-        For an unknown method or option, an invalid option value, or an ``n`` or
-        ``epicenter`` out of range.
+        As :func:`specshade.prepare` raises it, and for an ``epicenter`` out of range.
 
     Examples
     --------
@@ -117,15 +108,11 @@ def measure(method: str, n, epicenter: float = EPICENTER, **options) -> dict:
 
     Parameters
     ----------
-    method : str
-        A method name, in any spelling that :func:`specshade.canonical_name` accepts.
-    n : float
-        Specular exponent, within the method's range.
+    method, n, **options
+        As for :func:`specshade.prepare`.
     epicenter : float, default 0.6
         The epicenter's lower bound $y_e$, in [1e-10, 1), on which ``max_rel_error`` is
         measured; methods that take an ``epicenter`` option are prepared with it.
-    **options
-        The method's own options.
 
     Returns
     -------
@@ -135,8 +122,7 @@ def measure(method: str, n, epicenter: float = EPICENTER, **options) -> dict:
     Raises
     ------
     ValueError
-        For an unknown method or option, an invalid option value, or an ``n`` or
-        ``epicenter`` out of range.
+        As :func:`periphery` raises it.
 
     Examples
     --------

@@ -23,15 +23,11 @@ def operation_counts(method: str, n, t: float = 0.9, **options) -> dict[str, int
 
     Parameters
     ----------
-    method : str
-        A method name, in any spelling that :func:`specshade.canonical_name` accepts.
-    n : float
-        Specular exponent, within the method's range.
+    method, n, **options
+        As for :func:`specshade.prepare`.
     t : float, default 0.9
         The cosine the formula is traced at, clamped to [0, 1]; the counts of every method
         in specshade do not depend on it.
-    **options
-        The method's own options.
 
     Returns
     -------
@@ -44,7 +40,7 @@ def operation_counts(method: str, n, t: float = 0.9, **options) -> dict[str, int
     Raises
     ------
     ValueError
-        For an unknown method or option, an invalid option value or an ``n`` out of range.
+        As :func:`specshade.prepare` raises it (``t`` is clamped, never refused).
 
     Examples
     --------
