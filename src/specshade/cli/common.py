@@ -197,13 +197,10 @@ def check_method_arguments(record: LobeMethod, n, options: dict) -> None:
         raise ArgumentError(
             f"method {record.name!r} supports n in [{low:g}, {high:g}]; n = {n} is outside it"
         )
-    unknown = sorted(set(options) - set(record.options))
-    if unknown:
-        accepted = ", ".join(record.options) or "none"
-        raise ArgumentError(
-            f"method {record.name!r} does not accept option(s) {', '.join(unknown)}; "
-            f"accepted options: {accepted}"
-        )
+    try:
+        record.check_option_names(options)
+    except ValueError as error:
+        raise ArgumentError(str(error)) from None
 
 
 def _refuse_unwritable(check, path: Path) -> None:

@@ -43,7 +43,13 @@ import numpy as np
 
 from ..glsl import export_lobe
 from ..render.camera import Camera
-from ..render.frame import DEFAULT_SIZE, material_exponents, resolve_frame, scene_geometry
+from ..render.frame import (
+    DEFAULT_SIZE,
+    frame_record,
+    material_exponents,
+    resolve_frame,
+    scene_geometry,
+)
 from ..render.image import RenderResult
 from ..render.scene import Scene
 from ..render.shading import energy_normalization
@@ -369,7 +375,7 @@ def prepare_frame(
     arccos: str = "polynomial",
     **options,
 ) -> GLFrame:
-    """Validate everything, then set up a :class:`GLFrame` (arguments as for :func:`render`).
+    r"""Validate everything, then set up a :class:`GLFrame` for :func:`render` to draw.
 
     Every argument is checked, and every lobe exported, before the GL context is touched:
     a bad method, option, exponent, size, shading, cosine or scene raises ``ValueError``
@@ -377,8 +383,12 @@ def prepare_frame(
 
     Parameters
     ----------
-    scene, method, n, size, shading, cosine, normalize, camera, lights, one_minus_t, arccos
-        As for :func:`render`.
+    scene, method, n, size, shading, cosine, normalize, camera, lights
+        As for :func:`specshade.render.render`.
+    one_minus_t, arccos
+        How the lobe is exported (:func:`specshade.glsl.glsl_function`):
+        ``one_minus_t="cross"`` evaluates the lobe from the vectors, with
+        $1 - N\cdot H = \lVert N\times H\rVert^2/(1 + N\cdot H)$.
     **options
         The lobe method's own options.
 
@@ -435,15 +445,7 @@ def prepare_frame(
         )
         renderer_name = str(context.info["GL_RENDERER"])
     info = {
-        "scene": scene.name,
-        "method": method,
-        "options": dict(options),
-        "exponents": exponents,
-        "shading": shading,
-        "cosine": cosine,
-        "normalize": bool(normalize),
-        "size": (width, height),
-        "triangles": int(len(geometry.triangles)),
+        **frame_record(frame, geometry, method, exponents, options, normalize),
         "backend": "gl",
         "renderer": renderer_name,
         "one_minus_t": one_minus_t,
@@ -456,34 +458,17 @@ def prepare_frame(
     )
 
 
-def render(
-    scene,
-    method: str = "exact",
-    n: float | None = 64.0,
-    size=DEFAULT_SIZE,
-    shading: str = "phong",
-    cosine: str = "half-vector",
-    *,
-    normalize: bool = False,
-    cull_back_faces: bool = False,
-    camera: Camera | None = None,
-    lights=None,
-    one_minus_t: str = "direct",
-    arccos: str = "polynomial",
-    **options,
-) -> RenderResult:
+def render(scene, *arguments, cull_back_faces: bool = False, **keywords) -> RenderResult:
     r"""Render ``scene`` with OpenGL and the exported GLSL lobe of ``method``.
 
     Parameters
     ----------
-    scene, method, n, size, shading, cosine, normalize, cull_back_faces, camera, lights
+    scene, *arguments, **keywords
+        As for :func:`prepare_frame`: the scene, then ``method``, ``n``, ``size``,
+        ``shading`` and ``cosine`` (in that order, or by name), and by name ``normalize``,
+        ``camera``, ``lights``, ``one_minus_t``, ``arccos`` and the method's own options.
+    cull_back_faces : bool, default False
         As for :func:`specshade.render.render`.
-    one_minus_t, arccos
-        How the lobe is exported (:func:`specshade.glsl.glsl_function`):
-        ``one_minus_t="cross"`` evaluates the lobe from the vectors, with
-        $1 - N\cdot H = \lVert N\times H\rVert^2/(1 + N\cdot H)$.
-    **options
-        The lobe method's own options.
 
     Returns
     -------
@@ -499,20 +484,7 @@ def render(
     GLUnavailableError
         Where no OpenGL context can be created (the message names the missing piece).
     """
-    frame = prepare_frame(
-        scene,
-        method,
-        n,
-        size,
-        shading,
-        cosine,
-        normalize=normalize,
-        camera=camera,
-        lights=lights,
-        one_minus_t=one_minus_t,
-        arccos=arccos,
-        **options,
-    )
+    frame = prepare_frame(scene, *arguments, **keywords)
     try:
         drawn_at = time.perf_counter()
         frame.draw(cull_back_faces=bool(cull_back_faces))

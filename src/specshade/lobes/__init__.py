@@ -188,13 +188,7 @@ def _frozen_options(record: LobeMethod, options: dict) -> tuple:
     a key without types would hand ``squarings=True`` the result cached for ``squarings=1``
     instead of the method's refusal.
     """
-    unknown = sorted(set(options) - set(record.options))
-    if unknown:
-        accepted = ", ".join(record.options) or "none"
-        raise ValueError(
-            f"method {record.name!r} does not accept option(s) {', '.join(unknown)}; "
-            f"accepted options: {accepted}"
-        )
+    record.check_option_names(options)
     for key, value in options.items():
         if not isinstance(value, _OPTION_TYPES):
             raise ValueError(

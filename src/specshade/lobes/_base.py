@@ -154,3 +154,13 @@ class LobeMethod:
     n_range: tuple[float, float] = N_RANGE
     notes: str = field(default="")
     runtime: Callable[..., RuntimeForm] | None = None
+
+    def check_option_names(self, options) -> None:
+        """Refuse, with ``ValueError``, any name in ``options`` that the method does not take."""
+        unknown = sorted(set(options) - set(self.options))
+        if unknown:
+            accepted = ", ".join(self.options) or "none"
+            raise ValueError(
+                f"method {self.name!r} does not accept option(s) {', '.join(unknown)}; "
+                f"accepted options: {accepted}"
+            )

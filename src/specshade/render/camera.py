@@ -223,14 +223,7 @@ def frame_points(
     )
 
 
-def frame_bounds(
-    bounds,
-    aspect: float,
-    direction=(0.0, 0.0, 1.0),
-    up=(0.0, 1.0, 0.0),
-    field_of_view: float = DEFAULT_FIELD_OF_VIEW,
-    margin: float = 1.06,
-) -> Camera:
+def frame_bounds(bounds, aspect: float, **framing) -> Camera:
     """A camera from ``direction`` that sees the whole box ``bounds`` (``(2, 3)``: lowest and
     highest corner, world coordinates): :func:`frame_points` of its eight corners.
 
@@ -238,8 +231,9 @@ def frame_bounds(
     ----------
     bounds : array_like, shape (2, 3)
         The box's lowest and highest corner, world coordinates.
-    aspect, direction, up, field_of_view, margin
-        As for :func:`frame_points`.
+    aspect, **framing
+        As for :func:`frame_points`: the aspect ratio, and by name ``direction``, ``up``,
+        ``field_of_view`` and ``margin``.
 
     Returns
     -------
@@ -260,4 +254,4 @@ def frame_bounds(
             for k in (0, 1)
         ]
     )
-    return frame_points(corners, aspect, direction, up, field_of_view, margin)
+    return frame_points(corners, aspect, **framing)

@@ -59,6 +59,23 @@ def resolve_frame(scene, size, shading, cosine, camera=None, lights=None) -> Fra
     return FrameArguments(scene, width, height, shading, cosine, camera, lights)
 
 
+def frame_record(frame: FrameArguments, geometry, method, exponents, options, normalize) -> dict:
+    """The entries of ``RenderResult.info`` that both renderers report alike: the scene, the
+    method and its options, each material's exponent, the shading, cosine, normalization,
+    size and the scene's number of triangles."""
+    return {
+        "scene": frame.scene.name,
+        "method": method,
+        "options": dict(options),
+        "exponents": exponents,
+        "shading": frame.shading,
+        "cosine": frame.cosine,
+        "normalize": bool(normalize),
+        "size": (frame.width, frame.height),
+        "triangles": int(len(geometry.triangles)),
+    }
+
+
 def validate_size(size, minimum: int = 1) -> tuple[int, int]:
     """``(width, height)`` as two integers in [``minimum``, 8192], or ``ValueError``.
 

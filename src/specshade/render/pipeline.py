@@ -14,6 +14,7 @@ from .frame import (  # noqa: F401 - part of the renderer's interface
     FrameArguments,
     SceneGeometry,
     checked_choice,
+    frame_record,
     material_exponents,
     resolve_frame,
     scene_geometry,
@@ -221,15 +222,7 @@ def frame_info(
     start and after each stage."""
     started, prepared_at, set_up_at, rasterized_at, finished = times
     return {
-        "scene": frame.scene.name,
-        "method": lobe.method,
-        "options": dict(options),
-        "exponents": lobe.exponents,
-        "shading": frame.shading,
-        "cosine": frame.cosine,
-        "normalize": bool(normalize),
-        "size": (frame.width, frame.height),
-        "triangles": int(len(geometry.triangles)),
+        **frame_record(frame, geometry, lobe.method, lobe.exponents, options, normalize),
         "screen_triangles": int(len(screen.source_face)),
         "covered_pixels": int(np.count_nonzero(triangle_id >= 0)),
         "seconds": {
