@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 import re
 from pathlib import Path
@@ -203,6 +204,16 @@ def check_method_arguments(record: LobeMethod, n, options: dict) -> None:
         raise ArgumentError(str(error)) from None
 
 
+def parse_method_arguments(method_name: str, n_text: str, option_pairs) -> tuple:
+    """``(record, n, options)`` from ``--method``, ``--n`` and ``--option``, checked together
+    (:func:`check_method_arguments`)."""
+    record = _method(method_name)
+    n = parse_exponent(n_text)
+    options = parse_options(option_pairs)
+    check_method_arguments(record, n, options)
+    return record, n, options
+
+
 def _refuse_unwritable(check, path: Path) -> None:
     try:
         check(path)
@@ -303,6 +314,44 @@ _epicenter_option = click.option(
 _json_option = click.option(
     "--json", "as_json", is_flag=True, help="Print JSON instead of a table."
 )
+
+
+def path_option(flag: str, name: str, help: str, folder: bool = False, **attributes):
+    """A ``click`` option for a path a command writes: a file, or with ``folder`` a folder
+    (``attributes``: ``required``, ``default``, ...)."""
+    kind = click.Path(file_okay=not folder, dir_okay=folder, path_type=Path)
+    return click.option(flag, name, type=kind, help=help, **attributes)
+
+
+def choice_option(flag: str, choices, default, help: str):
+    """A ``click`` option that takes one of the library's ``choices``, ``default`` shown."""
+    return click.option(
+        flag, type=click.Choice(choices), default=default, show_default=True, help=help
+    )
+
+
+def option_group(options, keyword: str, combine):
+    """A decorator that adds the ``click`` ``options`` to a command and hands the command,
+    instead of their values, the one argument ``keyword=combine(**values)``."""
+
+    def probe():  # the options' parameter names, as click derives them
+        pass
+
+    for option in options:
+        probe = option(probe)
+    names = [parameter.name for parameter in probe.__click_params__]  # type: ignore[attr-defined]
+
+    def decorate(command):
+        @functools.wraps(command)
+        def with_group(*arguments, **values):
+            group = {name: values.pop(name) for name in names}
+            return command(*arguments, **{keyword: combine(**group)}, **values)
+
+        for option in reversed(options):
+            with_group = option(with_group)
+        return with_group
+
+    return decorate
 
 
 _SIZE = re.compile(r"\s*(\d+)\s*[xX]\s*(\d+)\s*")

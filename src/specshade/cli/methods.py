@@ -16,7 +16,6 @@ from .common import (
     _epicenter_option,
     _format_params,
     _json_option,
-    _method,
     _number,
     _option_option,
     _percent,
@@ -26,10 +25,11 @@ from .common import (
     check_writable_file,
     method_record,
     parse_epicenter,
-    parse_exponent,
     parse_exponent_list,
+    parse_method_arguments,
     parse_method_list,
     parse_options,
+    path_option,
 )
 
 
@@ -76,11 +76,8 @@ def fit_command(
     """Fit METHOD for exponent N and report its error on the epicenter."""
     from .. import fit
 
-    record = _method(method_name)
-    n = parse_exponent(n_text)
+    record, n, options = parse_method_arguments(method_name, n_text, option_pairs)
     epicenter = parse_epicenter(epicenter)
-    options = parse_options(option_pairs)
-    check_method_arguments(record, n, options)
     result = fit(record.name, n, epicenter, **options).to_dict()
     result["argmax_theta_degrees"] = math.degrees(result["argmax_theta"])
     if as_json:
@@ -166,12 +163,10 @@ def errors_command(
 
 
 @click.command("tables")
-@click.option(
+@path_option(
     "--out",
     "out_path",
-    type=click.Path(dir_okay=False, path_type=Path),
-    default=None,
-    help="Where to write the tables [default: the shipped file inside the package].",
+    "Where to write the tables [default: the shipped file inside the package].",
 )
 @click.option(
     "--n-max",

@@ -3,27 +3,30 @@
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import click
 from rich.table import Table
 from rich.text import Text
 
+from ..render.pipeline import BACKENDS
+from ..render.shading import COSINES, SHADINGS
 from .common import (
     ArgumentError,
     _echo_json,
     _json_option,
-    _method,
     _number,
     _option_option,
     _stdout,
     check_method_arguments,
     check_writable_directory,
     check_writable_file,
+    choice_option,
+    option_group,
     parse_exponent,
+    parse_method_arguments,
     parse_method_list,
-    parse_options,
     parse_size,
+    path_option,
 )
 
 
@@ -95,12 +98,6 @@ _view_options = [
 ]
 
 
-def _with_view_options(command):
-    for option in reversed(_view_options):
-        command = option(command)
-    return command
-
-
 def parse_view_options(view_text, crease_text, light_texts) -> dict:
     """``load_scene`` keywords from ``--view``, ``--crease-angle`` and ``--light``."""
     from ..render import Light
@@ -115,6 +112,10 @@ def parse_view_options(view_text, crease_text, light_texts) -> dict:
             Light.directional(parse_direction(text, "--light")) for text in light_texts
         ]
     return keywords
+
+
+# The view options reach a command as one argument, scene_keywords: load_scene's keywords.
+_with_view_options = option_group(_view_options, "scene_keywords", parse_view_options)
 
 
 def load_cli_scene(scene_text: str, keywords: dict):
@@ -136,28 +137,28 @@ def load_cli_scene(scene_text: str, keywords: dict):
 
 
 _shading_options = [
-    click.option(
-        "--shading",
-        type=click.Choice(["phong", "gouraud", "flat"]),
-        default="phong",
-        show_default=True,
-        help="Per-pixel normals (phong), per-vertex colour, or flat.",
+    choice_option(
+        "--shading", SHADINGS, "phong", "Per-pixel normals (phong), per-vertex colour, or flat."
     ),
-    click.option(
+    choice_option(
         "--cosine",
-        type=click.Choice(["half-vector", "reflected"]),
-        default="half-vector",
-        show_default=True,
-        help="The lobe's cosine: t = N.H (half-vector, Blinn) or t = R.V (reflected, Phong).",
+        COSINES,
+        "half-vector",
+        "The lobe's cosine: t = N.H (half-vector, Blinn) or t = R.V (reflected, Phong).",
     ),
     click.option("--normalize", is_flag=True, help="Energy-normalize the highlight."),
 ]
 
-
-def _with_shading_options(command):
-    for option in reversed(_shading_options):
-        command = option(command)
-    return command
+# They reach a command as one argument, shading_keywords: render's and compare's keywords.
+_with_shading_options = option_group(_shading_options, "shading_keywords", dict)
+_n_option = click.option(
+    "--n",
+    "n_text",
+    default="64",
+    show_default=True,
+    metavar="N",
+    help="Exponent of every material without its own.",
+)
 
 
 @click.command("render")
@@ -170,31 +171,14 @@ def _with_shading_options(command):
     metavar="M",
     help="A method name.",
 )
-@click.option(
-    "--n",
-    "n_text",
-    default="64",
-    show_default=True,
-    metavar="N",
-    help="Exponent of every material without its own.",
-)
+@_n_option
 @click.option("--size", "size_text", default="640x480", show_default=True, metavar="WxH")
-@click.option(
-    "--out",
-    "out_path",
-    required=True,
-    type=click.Path(dir_okay=False, path_type=Path),
-    help="The PNG file to write.",
-)
+@path_option("--out", "out_path", "The PNG file to write.", required=True)
 @_with_shading_options
 @_with_view_options
 @click.option("--cull", is_flag=True, help="Cull back faces.")
-@click.option(
-    "--backend",
-    type=click.Choice(["software", "gl"]),
-    default="software",
-    show_default=True,
-    help="specshade's rasterizer or OpenGL (EGL, no display).",
+@choice_option(
+    "--backend", BACKENDS, "software", "specshade's rasterizer or OpenGL (EGL, no display)."
 )
 @_option_option
 def render_command(
@@ -203,23 +187,15 @@ def render_command(
     n_text,
     size_text,
     out_path,
-    shading,
-    cosine,
-    normalize,
-    view_text,
-    crease_text,
-    light_texts,
+    shading_keywords,
+    scene_keywords,
     cull,
     backend,
     option_pairs,
 ) -> None:
     """Render a scene with one lobe method and write a PNG."""
-    record = _method(method_name)
-    n = parse_exponent(n_text)
+    record, n, options = parse_method_arguments(method_name, n_text, option_pairs)
     size = parse_size(size_text)
-    options = parse_options(option_pairs)
-    scene_keywords = parse_view_options(view_text, crease_text, light_texts)
-    check_method_arguments(record, n, options)
     from ..lobes import prepare
     from ..render import render, validate_size
 
@@ -232,9 +208,7 @@ def render_command(
         record.name,
         n,
         size=size,
-        shading=shading,
-        cosine=cosine,
-        normalize=normalize,
+        **shading_keywords,
         cull_back_faces=cull,
         backend=backend,
         **options,
@@ -252,14 +226,14 @@ def render_command(
     metavar="M1,M2",
     help="Method names, or 'all'; each is compared with exact.",
 )
-@click.option("--n", "n_text", default="64", show_default=True, metavar="N")
+@_n_option
 @click.option("--size", "size_text", default="480x360", show_default=True, metavar="WxH")
-@click.option(
+@path_option(
     "--out",
     "out_dir",
+    "Folder for contact_sheet.png and metrics.json.",
+    folder=True,
     required=True,
-    type=click.Path(file_okay=False, path_type=Path),
-    help="Folder for contact_sheet.png and metrics.json.",
 )
 @_with_shading_options
 @_with_view_options
@@ -271,12 +245,8 @@ def compare_command(
     n_text,
     size_text,
     out_dir,
-    shading,
-    cosine,
-    normalize,
-    view_text,
-    crease_text,
-    light_texts,
+    shading_keywords,
+    scene_keywords,
     save_images,
     as_json,
 ) -> None:
@@ -286,7 +256,6 @@ def compare_command(
     records = parse_method_list(methods_text)
     n = parse_exponent(n_text)
     size = parse_size(size_text)
-    scene_keywords = parse_view_options(view_text, crease_text, light_texts)
     for record in records:
         check_method_arguments(record, n, {})
     check_writable_directory(out_dir)
@@ -297,9 +266,7 @@ def compare_command(
         n,
         out_dir,
         size=size,
-        shading=shading,
-        cosine=cosine,
-        normalize=normalize,
+        **shading_keywords,
         save_images=save_images,
     )
     if as_json:

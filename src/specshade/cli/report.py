@@ -17,17 +17,18 @@ from .common import (
     check_writable_directory,
     check_writable_file,
     parse_size,
+    path_option,
 )
 
 
 @click.command("report")
-@click.option(
+@path_option(
     "--out",
     "out_dir",
-    type=click.Path(file_okay=False, path_type=Path),
+    "The directory to write the report into.",
+    folder=True,
     default=DEFAULT_REPORT_DIR,
     show_default=True,
-    help="The directory to write the report into.",
 )
 @click.option(
     "--renders/--no-renders",
@@ -60,13 +61,7 @@ def report_command(out_dir: Path, renders: bool, bench: bool) -> None:
 
 @click.command("bench")
 @click.option("--quick", is_flag=True, help="2**20 values and 3 repeats instead of 2**24 and 7.")
-@click.option(
-    "--json",
-    "json_path",
-    type=click.Path(dir_okay=False, path_type=Path),
-    default=None,
-    help="Also write the full result as JSON to this file.",
-)
+@path_option("--json", "json_path", "Also write the full result as JSON to this file.")
 @click.option(
     "--size",
     type=click.IntRange(1, 1 << 28),

@@ -2,20 +2,21 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import click
 
 from .. import _files
 from .._validation import validate_choice
+from ..glsl.export import ARCCOS_MODES, ONE_MINUS_T_FORMS, PRECISIONS
 from .common import (
     ArgumentError,
     _method,
     _option_option,
     check_method_arguments,
     check_writable_file,
+    choice_option,
     parse_exponent,
     parse_options,
+    path_option,
 )
 
 
@@ -64,25 +65,17 @@ _uniform_option = click.option(
 @_uniform_option
 @click.option(
     "--precision",
-    type=click.Choice(["highp", "mediump"]),
+    type=click.Choice([precision for precision in PRECISIONS if precision is not None]),
     default=None,
     help="Precision qualifiers (none by default).",
 )
-@click.option(
+@choice_option(
     "--one-minus-t",
-    "one_minus_t",
-    type=click.Choice(["direct", "cross"]),
-    default="direct",
-    show_default=True,
-    help="'cross' also prints spec_lobe_nh(N, H) with 1 - N.H = |NxH|^2/(1 + N.H).",
+    ONE_MINUS_T_FORMS,
+    "direct",
+    "'cross' also prints spec_lobe_nh(N, H) with 1 - N.H = |NxH|^2/(1 + N.H).",
 )
-@click.option(
-    "--arccos",
-    type=click.Choice(["polynomial", "builtin"]),
-    default="polynomial",
-    show_default=True,
-    help="How methods in the angle compute it.",
-)
+@choice_option("--arccos", ARCCOS_MODES, "polynomial", "How methods in the angle compute it.")
 @click.option(
     "--version",
     "version",
@@ -91,13 +84,7 @@ _uniform_option = click.option(
     metavar="V",
     help="The GLSL version: 100, '300 es', 330 or 450.",
 )
-@click.option(
-    "--out",
-    "out_path",
-    type=click.Path(dir_okay=False, path_type=Path),
-    default=None,
-    help="Write the code here (and a lut's tables beside it, .npy).",
-)
+@path_option("--out", "out_path", "Write the code here (and a lut's tables beside it, .npy).")
 @_option_option
 def glsl_command(
     method_name, n_text, uniform, precision, one_minus_t, arccos, version, out_path, option_pairs
@@ -161,13 +148,7 @@ def glsl_command(
     help="The language version (GLSL: 100, '300 es', 330, 450; HLSL: 5_0, 6_0).",
 )
 @click.option("--fma", is_flag=True, help="Fuse a*b + c into fma (mad in HLSL).")
-@click.option(
-    "--out",
-    "out_path",
-    type=click.Path(dir_okay=False, path_type=Path),
-    default=None,
-    help="Write the code here instead of printing it.",
-)
+@path_option("--out", "out_path", "Write the code here instead of printing it.")
 @_option_option
 def shader_command(
     language, target, method_name, n_text, uniform, version, fma, out_path, option_pairs
