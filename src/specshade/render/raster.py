@@ -213,7 +213,8 @@ def _emit_clipped(
             screen.source_face[slot] = face
             for k in range(3):
                 vertex = 0 if k == 0 else fan + k
-                _project_corner(screen, slot, k, poly, vertex, half_width, half_height)
+                corner = (poly[vertex, 0], poly[vertex, 1], poly[vertex, 2])
+                _project_corner(screen, slot, k, corner, half_width, half_height)
                 for j in range(3):
                     screen.corner_weights[slot, k, j] = poly[vertex, 3 + j]
             _orient(slot, cull_back, screen)
@@ -225,20 +226,22 @@ def _emit_one(clip, i0, i1, i2, slot, face, half_width, half_height, cull_back, 
     screen.source_face[slot] = face
     for k in range(3):
         index = (i0, i1, i2)[k]
-        _project_corner(screen, slot, k, clip, index, half_width, half_height)
+        corner = (clip[index, 0], clip[index, 1], clip[index, 2])
+        _project_corner(screen, slot, k, corner, half_width, half_height)
         for j in range(3):
             screen.corner_weights[slot, k, j] = 1.0 if j == k else 0.0
     _orient(slot, cull_back, screen)
 
 
 @njit(cache=True, inline="always")
-def _project_corner(screen, slot, k, points, row, half_width, half_height):
-    """Corner ``k`` of screen triangle ``slot``: ``points[row]`` begins with its clip
-    coordinates $(x_c, y_c, w_c)$; project, snap and store it."""
-    inverse = 1.0 / points[row, 2]
+def _project_corner(screen, slot, k, corner, half_width, half_height):
+    """Project, snap and store ``corner``, clip coordinates $(x_c, y_c, w_c)$, as corner ``k``
+    of screen triangle ``slot``."""
+    x_c, y_c, w_c = corner
+    inverse = 1.0 / w_c
     # Screen coordinates, y down, in pixels: pixel (i, j) covers [i, i+1) x [j, j+1).
-    screen.x[slot, k] = _snap((points[row, 0] * inverse + 1.0) * half_width)
-    screen.y[slot, k] = _snap((1.0 - points[row, 1] * inverse) * half_height)
+    screen.x[slot, k] = _snap((x_c * inverse + 1.0) * half_width)
+    screen.y[slot, k] = _snap((1.0 - y_c * inverse) * half_height)
     screen.inverse_w[slot, k] = inverse
 
 
