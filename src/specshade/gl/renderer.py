@@ -35,6 +35,7 @@ float32 rather than float64 arithmetic everywhere else, a few units in the 7th d
 
 from __future__ import annotations
 
+import inspect
 import time
 import weakref
 from dataclasses import dataclass
@@ -43,9 +44,15 @@ import numpy as np
 
 from ..glsl import export_lobe
 from ..render.camera import Camera
-from ..render.frame import DEFAULT_SIZE, material_exponents, resolve_frame, scene_geometry
+from ..render.frame import (
+    DEFAULT_SIZE,
+    frame_record,
+    material_exponents,
+    resolve_frame,
+    scene_geometry,
+)
 from ..render.image import RenderResult
-from ..render.lobe_choice import LobeChoice, lobe_record, lobes_per_exponent
+from ..render.lobe_choice import LobeChoice, lobes_per_exponent
 from ..render.scene import Scene
 from ..render.shading import energy_normalization
 from .context import ProgramCache, current_gl_context, release_later
@@ -385,7 +392,7 @@ def prepare_frame(
     arccos: str = "polynomial",
     **options,
 ) -> GLFrame:
-    """Validate everything, then set up a :class:`GLFrame` (arguments as for :func:`render`).
+    r"""Validate everything, then set up a :class:`GLFrame` for :func:`render` to draw.
 
     Every argument is checked, and every lobe exported, before the GL context is touched:
     a bad method, option, exponent, size, shading, cosine or scene raises ``ValueError``
@@ -393,8 +400,12 @@ def prepare_frame(
 
     Parameters
     ----------
-    scene, method, n, size, shading, cosine, normalize, camera, lights, one_minus_t, arccos
-        As for :func:`render`.
+    scene, method, n, size, shading, cosine, normalize, camera, lights
+        As for :func:`specshade.render.render`.
+    one_minus_t, arccos
+        How the lobe is exported (:func:`specshade.glsl.glsl_function`):
+        ``one_minus_t="cross"`` evaluates the lobe from the vectors, with
+        $1 - N\cdot H = \lVert N\times H\rVert^2/(1 + N\cdot H)$.
     **options
         The lobe method's own options.
 
@@ -444,16 +455,7 @@ def prepare_frame(
         )
         renderer_name = str(context.info["GL_RENDERER"])
     info = {
-        "scene": scene.name,
-        "method": lobe_record(choices)[0],
-        "options": lobe_record(choices)[1],
-        "lobes": [{"method": name, "options": dict(chosen)} for name, chosen in choices],
-        "exponents": exponents,
-        "shading": shading,
-        "cosine": cosine,
-        "normalize": bool(normalize),
-        "size": (width, height),
-        "triangles": int(len(geometry.triangles)),
+        **frame_record(frame, geometry, choices, exponents, normalize),
         "backend": "gl",
         "renderer": renderer_name,
         "one_minus_t": one_minus_t,
@@ -466,34 +468,19 @@ def prepare_frame(
     )
 
 
-def render(
-    scene,
-    method: str | LobeChoice = "exact",
-    n: float | None = 64.0,
-    size=DEFAULT_SIZE,
-    shading: str = "phong",
-    cosine: str = "half-vector",
-    *,
-    normalize: bool = False,
-    cull_back_faces: bool = False,
-    camera: Camera | None = None,
-    lights=None,
-    one_minus_t: str = "direct",
-    arccos: str = "polynomial",
-    **options,
-) -> RenderResult:
+def render(scene, *arguments, cull_back_faces: bool = False, **keywords) -> RenderResult:
     r"""Render ``scene`` with OpenGL and the exported GLSL lobe of ``method``.
 
     Parameters
     ----------
-    scene, method, n, size, shading, cosine, normalize, cull_back_faces, camera, lights
-        As for :func:`specshade.render.render`.
-    one_minus_t, arccos
-        How the lobe is exported (:func:`specshade.glsl.glsl_function`):
-        ``one_minus_t="cross"`` evaluates the lobe from the vectors, with
-        $1 - N\cdot H = \lVert N\times H\rVert^2/(1 + N\cdot H)$.
+    scene, method, n, size, shading, cosine, normalize, camera, lights, one_minus_t, arccos
+        As for :func:`prepare_frame`, to which they are passed on: the scene, then
+        ``method`` (a name or a lobe choice), ``n``, ``size``, ``shading`` and ``cosine`` (in
+        that order, or by name), and by name the rest.
     **options
-        The lobe method's own options.
+        The method's own options, as for :func:`prepare_frame`.
+    cull_back_faces : bool, default False
+        As for :func:`specshade.render.render`.
 
     Returns
     -------
@@ -509,20 +496,7 @@ def render(
     GLUnavailableError
         Where no OpenGL context can be created (the message names the missing piece).
     """
-    frame = prepare_frame(
-        scene,
-        method,
-        n,
-        size,
-        shading,
-        cosine,
-        normalize=normalize,
-        camera=camera,
-        lights=lights,
-        one_minus_t=one_minus_t,
-        arccos=arccos,
-        **options,
-    )
+    frame = prepare_frame(scene, *arguments, **keywords)
     try:
         drawn_at = time.perf_counter()
         frame.draw(cull_back_faces=bool(cull_back_faces))
@@ -542,3 +516,18 @@ def render(
         cull_back_faces=bool(cull_back_faces),
     )
     return RenderResult(linear, frame.camera, frame.scene.labels, info)
+
+
+def _signature_with_culling(signature: inspect.Signature) -> inspect.Signature:
+    """``prepare_frame``'s signature with ``cull_back_faces`` before its ``**options``."""
+    parameters = list(signature.parameters.values())
+    cull = inspect.Parameter(
+        "cull_back_faces", inspect.Parameter.KEYWORD_ONLY, default=False, annotation="bool"
+    )
+    return signature.replace(
+        parameters=[*parameters[:-1], cull, parameters[-1]], return_annotation="RenderResult"
+    )
+
+
+# help() and the documentation show render's parameters, which it passes on to prepare_frame.
+render.__signature__ = _signature_with_culling(inspect.signature(prepare_frame))  # type: ignore[attr-defined]

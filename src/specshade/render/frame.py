@@ -17,6 +17,7 @@ import numpy as np
 
 from .._validation import validate_choice, validate_exponent
 from .camera import Camera
+from .lobe_choice import lobe_record
 from .material import Material
 from .mesh import face_normals
 from .scene import Light, Scene, load_scene
@@ -57,6 +58,27 @@ def resolve_frame(scene, size, shading, cosine, camera=None, lights=None) -> Fra
         if not isinstance(light, Light):
             raise ValueError(f"lights must be Light objects, got {type(light).__name__}")
     return FrameArguments(scene, width, height, shading, cosine, camera, lights)
+
+
+def frame_record(frame: FrameArguments, geometry, choices, exponents, normalize) -> dict:
+    """The entries of ``RenderResult.info`` that both renderers report alike: the scene, the
+    method and its options (``"per-exponent"`` where the materials take different lobes),
+    each material's lobe and exponent, the shading, cosine, normalization, size and the
+    scene's number of triangles. ``choices`` are the materials' ``(method, options)``
+    pairs (:func:`specshade.render.lobe_choice.lobes_per_exponent`)."""
+    method, options = lobe_record(choices)
+    return {
+        "scene": frame.scene.name,
+        "method": method,
+        "options": options,
+        "lobes": [{"method": name, "options": dict(chosen)} for name, chosen in choices],
+        "exponents": exponents,
+        "shading": frame.shading,
+        "cosine": frame.cosine,
+        "normalize": bool(normalize),
+        "size": (frame.width, frame.height),
+        "triangles": int(len(geometry.triangles)),
+    }
 
 
 def validate_size(size, minimum: int = 1) -> tuple[int, int]:

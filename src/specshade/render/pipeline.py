@@ -14,18 +14,22 @@ from .frame import (  # noqa: F401 - part of the renderer's interface
     FrameArguments,
     SceneGeometry,
     checked_choice,
+    frame_record,
     material_exponents,
     resolve_frame,
     scene_geometry,
     validate_size,
 )
 from .image import RenderResult
-from .lobe_choice import LobeChoice, lobe_record, lobes_per_exponent
+from .lobe_choice import LobeChoice, lobes_per_exponent
 from .parallel import run_in_parallel, thread_count
 from .raster import clip_and_set_up, rasterize, vertex_stage
 from .shading import (
     LIGHT_DIRECTIONAL,
     LIGHT_POINT,
+    MeshArrays,
+    ShadingModel,
+    ShadingPoints,
     energy_normalization,
     interpolate_colors,
     kernels_for,
@@ -144,29 +148,14 @@ def render(
     set_up_at = time.perf_counter()
     triangle_id = rasterize_frame(frame, screen)
     rasterized_at = time.perf_counter()
-    raster = RasterOutputs.of(screen, triangle_id, geometry.triangles)
-    linear = shade(frame, geometry, lobe_set_up, raster)
+    linear = shade(frame, geometry, lobe_set_up, screen, triangle_id)
     times = (started, prepared_at, set_up_at, rasterized_at, time.perf_counter())
-    info = frame_info(frame, geometry, lobe_set_up, screen, triangle_id, times, options, normalize)
+    info = frame_info(frame, geometry, lobe_set_up, screen, triangle_id, times, normalize)
     return RenderResult(linear, frame.camera, frame.scene.labels, info)
 
 
 # ---------------------------------------------------------------------------------------------
 # The stages.
-
-
-class ShadingModel(NamedTuple):
-    """The Blinn-Phong model's per-frame values, in the order the shading kernels take them."""
-
-    diffuse: np.ndarray  # (materials, 3), linear RGB
-    specular: np.ndarray  # (materials, 3), k_s times the specular colour
-    normalization: np.ndarray  # (materials,), the energy normalization of each exponent
-    ambient: np.ndarray  # (3,)
-    light_kind: np.ndarray  # (lights,), LIGHT_DIRECTIONAL or LIGHT_POINT
-    light_vector: np.ndarray  # (lights, 3), world coordinates
-    light_strength: np.ndarray  # (lights, 3), colour times intensity
-    reflected_cosine: bool  # t = R.V rather than N.H
-    normalize: bool
 
 
 class LobeSetUp(NamedTuple):
@@ -178,25 +167,6 @@ class LobeSetUp(NamedTuple):
     shade_points: object
     constants: tuple
     model: ShadingModel
-
-
-class RasterOutputs(NamedTuple):
-    """What the rasterizer leaves for the fragment stage, in the kernels' order."""
-
-    triangle_id: np.ndarray  # (H, W), -1 where no triangle covers the pixel
-    x: np.ndarray  # screen coordinates of the set-up triangles' corners
-    y: np.ndarray
-    inverse_w: np.ndarray
-    corner_weights: np.ndarray
-    source_face: np.ndarray  # the scene triangle each set-up triangle comes from
-    state: np.ndarray
-    triangles: np.ndarray  # the scene's triangles (vertex indices)
-
-    @classmethod
-    def of(cls, screen, triangle_id: np.ndarray, triangles: np.ndarray) -> RasterOutputs:
-        """The outputs of a raster of the set-up triangles ``screen``."""
-        return cls(triangle_id, screen.x, screen.y, screen.inverse_w, screen.corner_weights,
-                   screen.source_face, screen.state, triangles)  # fmt: skip
 
 
 def set_up_lobe(frame, geometry, method, n, normalize, options) -> LobeSetUp:
@@ -250,25 +220,13 @@ def rasterize_frame(frame, screen) -> np.ndarray:
     return triangle_id
 
 
-def frame_info(
-    frame, geometry, lobe: LobeSetUp, screen, triangle_id, times, options, normalize
-) -> dict:
+def frame_info(frame, geometry, lobe: LobeSetUp, screen, triangle_id, times, normalize) -> dict:
     """What :func:`render` reports in ``RenderResult.info``; ``times`` are the clock at the
     start and after each stage."""
     started, prepared_at, set_up_at, rasterized_at, finished = times
-    method, options = lobe_record(lobe.choices)
     return {
-        "scene": frame.scene.name,
-        "method": method,
-        "options": options,
-        "lobes": [{"method": name, "options": dict(chosen)} for name, chosen in lobe.choices],
-        "exponents": lobe.exponents,
-        "shading": frame.shading,
-        "cosine": frame.cosine,
-        "normalize": bool(normalize),
-        "size": (frame.width, frame.height),
-        "triangles": int(len(geometry.triangles)),
-        "screen_triangles": int(len(screen)),
+        **frame_record(frame, geometry, lobe.choices, lobe.exponents, normalize),
+        "screen_triangles": int(len(screen.source_face)),
         "covered_pixels": int(np.count_nonzero(triangle_id >= 0)),
         "seconds": {
             "prepare": prepared_at - started,
@@ -280,8 +238,9 @@ def frame_info(
     }
 
 
-def shade(frame, geometry, lobe: LobeSetUp, raster: RasterOutputs) -> np.ndarray:
-    """The fragment stage: the frame's linear RGB, ``(H, W, 3)`` float32."""
+def shade(frame, geometry, lobe: LobeSetUp, screen, triangle_id) -> np.ndarray:
+    """The fragment stage: the frame's linear RGB, ``(H, W, 3)`` float32, from the set-up
+    triangles ``screen`` and the rasterizer's ``triangle_id``."""
     linear = np.empty((frame.height, frame.width, 3), dtype=np.float32)
     eye = np.asarray(frame.camera.eye, dtype=np.float64)  # world coordinates
     background = np.asarray(frame.scene.background, dtype=np.float64)
@@ -289,14 +248,18 @@ def shade(frame, geometry, lobe: LobeSetUp, raster: RasterOutputs) -> np.ndarray
         run_in_parallel(
             lobe.shade_pixels,
             frame.height,
-            *raster,
-            geometry.positions,
-            geometry.normals,
-            geometry.plane_normals,
-            geometry.material_of_face,
+            triangle_id,
+            screen,
+            MeshArrays(
+                geometry.triangles,
+                geometry.positions,
+                geometry.normals,
+                geometry.plane_normals,
+                geometry.material_of_face,
+            ),
             eye,
             background,
-            *lobe.model,
+            lobe.model,
             linear,
             *lobe.constants,
             interleave=True,
@@ -317,11 +280,9 @@ def shade(frame, geometry, lobe: LobeSetUp, raster: RasterOutputs) -> np.ndarray
     run_in_parallel(
         lobe.shade_points,
         len(points),
-        np.ascontiguousarray(points),
-        np.ascontiguousarray(normals),
-        materials,
+        ShadingPoints(np.ascontiguousarray(points), np.ascontiguousarray(normals), materials),
         eye,
-        *lobe.model,
+        lobe.model,
         colors,
         *lobe.constants,
     )
@@ -329,7 +290,9 @@ def shade(frame, geometry, lobe: LobeSetUp, raster: RasterOutputs) -> np.ndarray
     run_in_parallel(
         interpolate_colors,
         frame.height,
-        *raster,
+        triangle_id,
+        screen,
+        geometry.triangles,
         colors if per_vertex else unused,
         unused if per_vertex else colors,
         per_vertex,
