@@ -196,7 +196,9 @@ def _register_numba_overloads() -> None:
     """Give numba scalar versions of :func:`where_less` and :func:`gather`."""
     from numba.extending import overload
 
-    @overload(where_less, inline="always")
+    # Not inline="always": numba's IR inliner warns (NumbaIRAssumptionWarning) on a
+    # conditional expression inlined twice under Python 3.11; LLVM inlines the call anyway.
+    @overload(where_less)
     def _where_less_numba(x, edge, if_less, otherwise):
         def impl(x, edge, if_less, otherwise):
             return if_less if x < edge else otherwise
