@@ -147,6 +147,9 @@ def test_fit_json_matches_the_library():
     )
     assert result["argmax_t"] == pytest.approx(expected["argmax_t"], rel=RELATIVE_TOLERANCE)
     assert result["argmax_theta_degrees"] == pytest.approx(math.degrees(expected["argmax_theta"]))
+    assert result["max_absolute_error"] == pytest.approx(
+        expected["max_absolute_error"], rel=RELATIVE_TOLERANCE
+    )
 
 
 def test_fit_passes_typed_options_and_the_epicenter():
@@ -178,6 +181,7 @@ def test_fit_table_shows_percent_and_degrees():
     expected = specshade.fit("schlick", 2)
     assert f"{100 * expected.max_relative_error:.4g} %" in output
     assert f"{math.degrees(expected.argmax_theta):.4g} deg" in output
+    assert f"({255 * expected.max_absolute_error:.4g}/255) on [0, 1]" in output
     assert "monotonic" in output
 
 

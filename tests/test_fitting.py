@@ -214,6 +214,49 @@ def test_chebyshev_is_not_monotonic_for_large_n():
 def test_exact_has_no_error():
     result = fit("exact", 64)
     assert result.max_relative_error == 0.0 and result.params == {}
+    assert result.max_absolute_error == 0.0
+
+
+def dense_absolute_error(method: str, n: float, **options) -> float:
+    """Largest |f - t^n| on [0, 1], f from specular() (the compiled kernel), on about
+    three million cosines: uniform on [0, 1], and uniform again on the part where
+    t^n >= 1e-9, with a geometric run towards the peak."""
+    live = 1.0 - 1e-9 ** (1.0 / n)
+    t = np.unique(
+        np.concatenate(
+            [
+                np.linspace(0.0, 1.0, 1 << 20),
+                np.linspace(1.0 - live, 1.0, 1 << 21),
+                1.0 - np.geomspace(1e-12, live, 1 << 14),
+            ]
+        )
+    )
+    f = np.clip(specular(t, n, method=method, **options), 0.0, 1.0)
+    return float(np.max(np.abs(f - t**n)))
+
+
+@pytest.mark.parametrize(
+    ("method", "n", "options"),
+    [
+        ("schlick", 2.0, {}),
+        ("scaled-schlick", 64.0, {}),
+        ("pow2-schlick", 300.0, {"squarings": 4}),
+        ("pow2-linear", 9.5, {}),
+        ("lut", 8.0, {"samples": 64}),
+        ("kuijk-blake", 50.0, {}),
+        ("spherical-gaussian", 16.0, {"criterion": "absolute"}),
+        ("pow2-poly", 100.0, {"criterion": "absolute"}),  # its error peaks at the cut
+        ("pow2-rational", 37.0, {}),
+    ],
+)
+def test_fit_reports_the_absolute_error_a_dense_grid_finds(method, n, options):
+    result = fit(method, n, **options)
+    dense = dense_absolute_error(method, n, **options)
+    assert 0.0 < dense <= 1.0
+    # The fit refines its grid's peaks, so it finds at least the dense grid's largest error
+    # (up to the kernel's float64 rounding) and not much more: the peaks are smooth, and
+    # where one is a jump (a cut), the dense grid brackets it to a fraction of a step.
+    assert dense * (1 - 1e-9) - 1e-14 <= result.max_absolute_error <= dense * (1 + 1e-6)
 
 
 def test_result_record():
@@ -233,6 +276,7 @@ def test_result_record():
         "argmax_theta",
         "overshoot",
         "undershoot",
+        "max_absolute_error",
         "monotonic",
         "options",
     }

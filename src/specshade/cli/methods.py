@@ -98,6 +98,8 @@ def fit_command(
         "reached at",
         f"t = {result['argmax_t']:.6g}, theta = {result['argmax_theta_degrees']:.4g} deg",
     )
+    absolute = result["max_absolute_error"]
+    table.add_row("max absolute error", f"{absolute:.4g} ({255 * absolute:.4g}/255) on [0, 1]")
     table.add_row("monotonic on [0, 1]", "yes" if result["monotonic"] else "no")
     _stdout().print(table)
 

@@ -8,7 +8,13 @@ from .._validation import validate_epicenter, validate_exponent
 from ..defaults import EPICENTER
 from ..lobes import get_method, prepare
 from ..lobes._base import thawed_value
-from .minimax import ErrorExtrema, error_extrema, is_monotonic, theta_of
+from .minimax import (
+    ErrorExtrema,
+    error_extrema,
+    is_monotonic,
+    max_absolute_error,
+    theta_of,
+)
 from .tables import choose_squarings, fitted, fitted_parameter, generate_tables, write_tables
 
 __all__ = [
@@ -21,6 +27,7 @@ __all__ = [
     "fitted_parameter",
     "generate_tables",
     "is_monotonic",
+    "max_absolute_error",
     "write_tables",
 ]
 
@@ -52,6 +59,9 @@ class FitResult:
         The largest $f/t^n - 1$ on the epicenter, 0 where the lobe never exceeds $t^n$.
     undershoot : float
         The largest $1 - f/t^n$ on the epicenter, 0 where the lobe never falls below $t^n$.
+    max_absolute_error : float
+        The largest $|f(t) - t^n|$ on all of [0, 1], the lobe clamped to [0, 1] as
+        :func:`specshade.specular` returns it (0.5/255 is 8-bit lossless).
     monotonic : bool
         Whether the lobe never rises as $t$ falls, checked on a dense grid of [0, 1].
     options : dict
@@ -67,6 +77,7 @@ class FitResult:
     argmax_theta: float
     overshoot: float
     undershoot: float
+    max_absolute_error: float
     monotonic: bool
     options: dict = field(default_factory=dict)
 
@@ -97,7 +108,8 @@ def fit(method: str, n, epicenter: float = EPICENTER, **options) -> FitResult:
     -------
     FitResult
         ``params``, ``max_relative_error`` on the epicenter and where it is reached
-        (``argmax_t``, ``argmax_theta``), and ``monotonic`` over all of [0, 1].
+        (``argmax_t``, ``argmax_theta``), ``max_absolute_error`` and ``monotonic`` over
+        all of [0, 1].
 
     Raises
     ------
@@ -110,6 +122,8 @@ def fit(method: str, n, epicenter: float = EPICENTER, **options) -> FitResult:
     >>> result = fit("scaled-schlick", 64)
     >>> 1.0 < result.params["a"] / 64 < 1.3, result.max_relative_error < 0.03
     (True, True)
+    >>> round(255 * result.max_absolute_error, 1)  # in 8-bit steps, far off the epicenter
+    40.8
     """
     record = get_method(method)
     value = validate_exponent(n)
@@ -128,6 +142,7 @@ def fit(method: str, n, epicenter: float = EPICENTER, **options) -> FitResult:
         argmax_theta=theta_of(extrema.argmax_t),
         overshoot=extrema.overshoot,
         undershoot=extrema.undershoot,
+        max_absolute_error=max_absolute_error(prepared, value),
         monotonic=is_monotonic(prepared, value),
         options={k: v for k, v in options.items() if k != "epicenter"},
     )

@@ -27,6 +27,7 @@ from ..defaults import EPICENTER
 from ..lobes._families import check_criterion_option
 from ..lobes.pow2_rational import DEGREES as RATIONAL_DEGREES
 from .families import measure_lobe
+from .minimax import max_absolute_error
 
 __all__ = ["BestResult", "best", "candidates"]
 
@@ -199,7 +200,7 @@ def _measure(method: str, n: float, options: dict, epicenter: float) -> tuple[fl
             value = np.asarray(prepared.formula(t, *prepared.args), dtype=float)
         return np.clip(value, 0.0, 1.0)
 
-    return (measure_lobe(lobe, n, "relative", epicenter), measure_lobe(lobe, n, "absolute"))
+    return (measure_lobe(lobe, n, "relative", epicenter), max_absolute_error(prepared, n))
 
 
 def best(

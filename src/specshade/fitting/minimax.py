@@ -124,6 +124,31 @@ def error_extrema(prepared: Prepared, n: float, epicenter: float = EPICENTER) ->
     return ErrorExtrema(over, over_t, under, under_t)
 
 
+def max_absolute_error(prepared: Prepared, n: float) -> float:
+    r"""The largest $|f(t) - t^n|$ on $t \in [0, 1]$, the lobe clamped to [0, 1].
+
+    Measured by :func:`specshade.fitting.family_forms.measure_lobe` (a grid dense where the
+    lobe lives, its largest values refined by a bounded search), as :func:`specshade.best`
+    measures it.
+
+    Examples
+    --------
+    >>> from specshade.lobes import prepare
+    >>> max_absolute_error(prepare("exact", 8), 8)
+    0.0
+    >>> round(max_absolute_error(prepare("schlick", 2), 2), 4)
+    0.0902
+    """
+    from .family_forms import measure_lobe
+
+    def lobe(t):
+        with np.errstate(all="ignore"):
+            value = np.asarray(prepared.formula(t, *prepared.args), dtype=np.float64)
+        return np.clip(value, 0.0, 1.0)
+
+    return measure_lobe(lobe, n, "absolute")
+
+
 def monotonicity_grid(n: float, epicenter: float = EPICENTER) -> np.ndarray:
     """Cosines on which monotonicity is checked: all of [0, 1], dense where the lobe lives."""
     uniform = np.linspace(0.0, 1.0, 20001)
