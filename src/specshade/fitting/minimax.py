@@ -131,6 +131,18 @@ def max_absolute_error(prepared: Prepared, n: float) -> float:
     lobe lives, its largest values refined by a bounded search), as :func:`specshade.best`
     measures it.
 
+    Parameters
+    ----------
+    prepared : Prepared
+        The method made ready for ``n`` (:func:`specshade.lobes.prepare`).
+    n : float
+        The exponent of the reference $t^n$, in [1, 1024].
+
+    Returns
+    -------
+    float
+        The largest absolute error, in [0, 1] (``inf`` where the lobe is not finite).
+
     Examples
     --------
     >>> from specshade.lobes import prepare
