@@ -97,6 +97,8 @@ def highlight_difference(a: np.ndarray, b: np.ndarray) -> float:
         ("taylor", 32, "plot", "&terms=4"),
         ("pow2-poly", 37.5, "teapot", "&degree=4"),
         ("spherical-gaussian", 16, "spheres", ""),
+        ("pow2-rational", 5.5, "teapot", ""),
+        ("pow2-rational", 300, "plot", ""),
     ],
 )
 def test_the_explorer_loads_from_disk_and_draws_without_errors(
@@ -191,6 +193,7 @@ def test_the_error_heat_map_is_black_for_exact_and_lit_where_schlick_errs(page, 
         ("lut", 64),
         ("pow2-poly", 64),
         ("spherical-gaussian", 200),
+        ("pow2-rational", 64),
     ],
 )
 def test_the_shader_error_measured_in_the_browser_agrees_with_the_library(
@@ -206,9 +209,10 @@ def test_the_shader_error_measured_in_the_browser_agrees_with_the_library(
     # float32 rounding, plus for pow (exact) what GLSL ES 3.00 allows it: pow is
     # exp2(n log2 t), with log2 within 2^-21 absolute near 1, which n multiplies.
     allowed = 2e-6 + (math.log(2.0) * n * 2.0**-21 if method == "exact" else 0.0)
-    if method == "pow2-poly":
-        # Its error (3e-6 at n = 64) is as small as the effect of the GPU's t, computed with
-        # a division that may be an ulp off the page's: t^n then moves by n ulps of t.
+    if method in ("pow2-poly", "pow2-rational"):
+        # Their errors (3e-6 and 1.6e-6 at n = 64) are as small as the effect of the GPU's t,
+        # computed with a division that may be an ulp off the page's: t^n then moves by n
+        # ulps of t (and pow2-rational's own division, raised to 2^4, by 16 of its ulps).
         allowed += n * 2.0**-24
     assert measured["max_rel_error"] == pytest.approx(library, rel=0.1, abs=allowed)
 

@@ -56,6 +56,7 @@ WITH_RUNTIME = {
     "pow2-schlick",
     "pow2-linear",
     "pow2-poly",
+    "pow2-rational",
     "spherical-gaussian",
 }
 EXPONENTS = np.array(
@@ -242,7 +243,16 @@ def test_runtime_c_matches_numpy(runtime_c):
     print("\nC, run-time n: " + "; ".join(f"{m}: {a}" for m, a in agreement.items()))
     exact = {m for m, a in agreement.items() if a == "bit-identical"}
     # chebyshev computes its interval from exp2 and log2 at run time: not among them.
-    assert {"schlick", "scaled-schlick", "pow2-schlick", "pow2-linear", "lyon", "lut"} <= exact
+    assert {
+        "schlick",
+        "scaled-schlick",
+        "pow2-schlick",
+        "pow2-linear",
+        "lyon",
+        "lut",
+        "pow2-poly",
+        "pow2-rational",
+    } <= exact
 
 
 @pytest.mark.skipif(not _has("g++"), reason="needs g++")
@@ -333,7 +343,8 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
 
 # lavapipe compiles a constant table indexed at run time slowly: spherical-gaussian's 1024
 # entries in a fraction of a second, but lut's 4096 (16 samples) or pow2-poly's 4096 to 5120
-# in a minute or more each. Larger tables are validated by naga and not run.
+# in a minute or more each, and pow2-rational's 3072 had not finished after ten minutes.
+# Larger tables are validated by naga and not run.
 WGSL_RUN_TABLE_ENTRIES = 1024
 
 

@@ -33,6 +33,13 @@ COLUMNS = [
 def _options(family, degrees, squarings, criterion) -> dict:
     if family == "pow2-poly":
         return {"degree": degrees[0], "squarings": squarings, "criterion": criterion}
+    if family == "pow2-rational":
+        return {
+            "numerator_degree": degrees[0],
+            "denominator_degree": degrees[1],
+            "squarings": squarings,
+            "criterion": criterion,
+        }
     return {"criterion": criterion}
 
 
@@ -45,7 +52,11 @@ def _error(lobe, t, n, criterion) -> float:
 
 
 def test_every_shipped_column_has_a_runtime_form():
-    assert {family for family, *_ in COLUMNS} == {"pow2-poly", "spherical-gaussian"}
+    assert {family for family, *_ in COLUMNS} == {
+        "pow2-poly",
+        "pow2-rational",
+        "spherical-gaussian",
+    }
     for column in COLUMNS:
         graph = trace_runtime(column[0], **_options(*column))
         [table] = graph.tables()
@@ -104,7 +115,8 @@ def test_runtime_lobe_keeps_its_stated_error_between_integers(column):
 # Between integers the blended cut may lie a little past the blended base's turning point,
 # where the lobe rises again as t falls: by at most 3.7e-5 (the plain quartic, relative, n in
 # (4, 5)), 3.2e-6 (the plain quartic, absolute) and 2e-7 for the others, measured on every
-# n = k + 1/4; the spherical Gaussian has no cut. At integer n the lobe is the fixed-n one.
+# n = k + 1/4; pow2-rational's never rose (every n = k + 1/4, 1/2, 3/4); the spherical
+# Gaussian has no cut. At integer n the lobe is the fixed-n one.
 MONOTONE_SLACK = 5e-5
 
 
@@ -139,15 +151,32 @@ def test_runtime_refusals_name_the_option_and_what_is_accepted():
         trace_runtime("spherical-gaussian", criterion="peak")
     # The absolute fits do not depend on the epicenter, for a run-time n as for a fixed one.
     assert trace_runtime("spherical-gaussian", criterion="absolute", epicenter=0.9).tables()
-    # pow2-rational's fits are made for one n at a time (about 0.1 s each): none is shipped.
-    with pytest.raises(ValueError, match="no form with a run-time n"):
-        trace_runtime("pow2-rational")
+    # pow2-rational's shipped columns are its default degrees (1, 1), four squarings.
+    with pytest.raises(
+        ValueError,
+        match=r"numerator_degree = 2, denominator_degree = 1, squarings = 3, criterion = "
+        r"relative: with a run-time n, pow2-rational takes the tabulated columns: degrees "
+        r"\(1, 1\) with squarings 4 \(relative\); degrees \(1, 1\) with squarings 4 "
+        r"\(absolute\)",
+    ):
+        trace_runtime("pow2-rational", numerator_degree=2)
+    with pytest.raises(ValueError, match="squarings = 3"):
+        trace_runtime("pow2-rational", squarings=3)
+    with pytest.raises(ValueError, match="epicenter 0.6"):
+        trace_runtime("pow2-rational", epicenter=0.5)
+    with pytest.raises(ValueError, match="the degrees must be one of"):
+        trace_runtime("pow2-rational", numerator_degree=2, denominator_degree=2)
+    assert trace_runtime("pow2-rational", criterion="absolute", epicenter=0.9).tables()
 
 
 def test_glsl_export_puts_the_families_tables_in_textures():
     from specshade.glsl import export_lobe
 
-    for family, size in (("pow2-poly", 1024 * 4), ("spherical-gaussian", 1024)):
+    for family, size in (
+        ("pow2-poly", 1024 * 4),
+        ("pow2-rational", 1024 * 3),
+        ("spherical-gaussian", 1024),
+    ):
         lobe = export_lobe(family, uniform=True)
         [array] = lobe.textures.values()
         assert array.dtype == np.float32 and array.size == size

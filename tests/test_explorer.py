@@ -157,10 +157,11 @@ def test_the_default_page_offers_every_registered_method_with_a_runtime_n(tmp_pa
         "lut",
         "chebyshev",
         "pow2-poly",
+        "pow2-rational",
         "spherical-gaussian",
     } <= set(expected)
-    # Every registered method but pow2-rational, whose fits are made for one n at a time.
-    assert set(method_names()) - set(expected) == {"pow2-rational"}
+    # Every registered method has one.
+    assert expected == method_names()
 
 
 def test_explorer_lobe_refuses_bad_methods_and_options():

@@ -40,6 +40,14 @@ def test_the_file_covers_every_column_and_n(shipped):
     assert family_table_path().stat().st_size < 1_000_000
 
 
+def mp_base(family, coefficients, x):
+    """The base of a stored row at ``x``, in mpmath (``pow2-rational``: degrees (1, 1))."""
+    if family == "pow2-rational":
+        p, q = (mpmath.mpf(c) for c in coefficients)
+        return (1 + p * x) / (1 + q * x)
+    return 1 + sum(mpmath.mpf(c) * x ** (k + 1) for k, c in enumerate(coefficients))
+
+
 def mp_error(family, coefficients, squarings, cut, n, criterion, points=1200):
     """The error of a stored row, measured in mpmath on its own grid."""
     mpmath.mp.dps = 30
@@ -58,8 +66,7 @@ def mp_error(family, coefficients, squarings, cut, n, criterion, points=1200):
         elif x >= cut:
             f = mpmath.mpf(0)
         else:
-            base = 1 + sum(mpmath.mpf(c) * x ** (k + 1) for k, c in enumerate(coefficients))
-            f = max(base, 0) ** (2**squarings)
+            f = max(mp_base(family, coefficients, x), 0) ** (2**squarings)
         y = (1 - x) ** n
         worst = max(worst, abs(f / y - 1) if criterion == "relative" else abs(f - y))
     return float(worst)

@@ -11,9 +11,9 @@ Everything the page computes with comes from the library when the page is writte
 
 * **The lobe** is specshade's GLSL ES 3.00 export with a run-time ``n``
   (:func:`explorer_lobe`, the one place that asks for it); the page never writes a lobe of
-  its own. Every table the lobe reads (``lut``'s, the per-``n`` constants of ``pow2-poly``
-  and ``spherical-gaussian``) is embedded as base64 float32 and bound as an ``R32F``
-  texture read with ``texelFetch``.
+  its own. Every table the lobe reads (``lut``'s, the per-``n`` constants of ``pow2-poly``,
+  ``pow2-rational`` and ``spherical-gaussian``) is embedded as base64 float32 and bound as an
+  ``R32F`` texture read with ``texelFetch``.
 * **The frame** is the software renderer's (:func:`specshade.render.render`) at the report's
   comparison sizes: the same framed camera, default lights, materials, ambient and
   background, the reflection model of :mod:`specshade.gl.renderer` line for line (Phong
@@ -367,8 +367,8 @@ def shader_parts() -> dict:
 
 
 def runtime_method_names() -> list[str]:
-    """The registered methods with a run-time-``n`` form, which the page needs: all but
-    ``pow2-rational``, whose fits are made for one ``n`` at a time and never shipped."""
+    """The registered methods with a run-time-``n`` form, which the page needs (all of
+    them)."""
     return [name for name in method_names() if get_method(name).runtime is not None]
 
 

@@ -7,10 +7,12 @@ r"""Shipped fits of the lobe families for n = 1..1024, and fits on demand for th
   degree 3 with one squaring, and the plain quartic (exact for $n \le 4$);
 * ``pow2-poly`` under the absolute criterion at five multiplications: degree 3 with two
   squarings, degree 4 with one, and the plain quartic;
-* ``spherical-gaussian`` under both criteria.
+* ``spherical-gaussian`` under both criteria;
+* ``pow2-rational`` at its defaults, degrees (1, 1) with four squarings (six
+  multiplications and one division), under both criteria: what its run-time form reads.
 
-That is 7 columns of 1024 fits, about 0.4 MB. Every other case (other ``n``, degrees,
-squarings, epicenters, ``pow2-rational``) is fitted on demand and cached. ``specshade
+That is 9 columns of 1024 fits, 0.74 MB. Every other case (other ``n``, degrees, squarings,
+epicenters) is fitted on demand and cached. ``specshade
 tables --families`` regenerates the file through joblib, one column per task, so the same
 code runs on any joblib backend (a Dask cluster's included).
 
@@ -56,6 +58,7 @@ def table_columns() -> list[tuple]:
     columns: list[tuple] = [("pow2-poly", (d,), 4 - d, "relative") for d in (3, 4)]
     columns += [("pow2-poly", (d,), 5 - d, "absolute") for d in (3, 4)]
     columns += [("pow2-poly", (4,), 0, "absolute")]
+    columns += [("pow2-rational", (1, 1), 4, criterion) for criterion in CRITERIA]
     columns += [("spherical-gaussian", (), 0, criterion) for criterion in CRITERIA]
     return columns
 
@@ -348,13 +351,24 @@ def column_runtime(family: str, degrees: tuple, squarings: int, criterion: str):
     :func:`specshade.fitting.family_tables.runtime_table`) with ``n`` a run-time value:
     ``arguments(n)`` reads the table's row at ``n`` (rows of floor(n) and floor(n) + 1
     blended linearly) and returns what the fixed-``n`` formula takes."""
-    from ..lobes._families import pow2_poly_form, spherical_gaussian_form
+    from ..lobes._families import pow2_poly_form, pow2_rational_form, spherical_gaussian_form
     from ..lobes._forms import interpolated_row, squaring_floor
 
     table = runtime_table(family, tuple(degrees), squarings, criterion)
     if family == "spherical-gaussian":
         return spherical_gaussian_form, lambda n: (interpolated_row(table, n)[0],)
-    degree, floor = degrees[0], squaring_floor(squarings)
+    floor = squaring_floor(squarings)
+    if family == "pow2-rational":
+        p, q = degrees
+
+        def rational_arguments(n):
+            row = interpolated_row(table, n)
+            numerator = tuple(reversed(row[:p])) + (1.0,)
+            denominator = tuple(reversed(row[p : p + q])) + (1.0,)
+            return (numerator, denominator, row[p + q], squarings, floor)
+
+        return pow2_rational_form, rational_arguments
+    degree = degrees[0]
 
     def arguments(n):
         row = interpolated_row(table, n)

@@ -9,12 +9,21 @@ the (1, 1) case with $p_1 = -1$ held fixed. Cost: both Horner chains
 (``numerator_degree + denominator_degree`` multiplications), one division, $j$ squarings.
 
 Defaults: (1, 1) and ``squarings=None``, which gives $j = 6 - p - q$: the paper's budget of
-six multiplications and one division. Nothing of this family is tabulated: every fit is made
-on demand (a fraction of a second) and cached.
+six multiplications and one division. For these defaults every integer $n \le 1024$ is read
+from ``data/families.json`` under both criteria (epicenter 0.6): at $n = 256$, 0.00017 %
+(relative) and 0.025/255 (absolute). Anything else is fitted on demand (a fraction of a
+second) and cached.
 
-It has no form with a run-time $n$: that would need its fits for every $n$ in a table, and
-made on demand they take about 0.1 s each, two minutes for $n = 1..1024$; the shader exports
-refuse ``uniform=True`` for it. ``pow2-poly`` and ``pow2-schlick`` have one.
+With a run-time $n$ (``uniform=True`` in the shader exports) $p_1$, $q_1$ and the cut are the
+shipped fits, a float32 table of 1024 rows of three, read at $n$ with the rows of
+$\lfloor n \rfloor$ and $\lfloor n \rfloor + 1$ blended linearly (``interpolated_row`` in
+``_forms``), into this formula: the fixed-$n$ lobe at integer $n$. Only the shipped columns
+are accepted (degrees (1, 1), four squarings, either criterion; epicenter 0.6). Between
+integers, measured over $n = k + 1/4, 1/2, 3/4$: relative, at most 0.061 % (at
+$n = 1.25$, 0.019 % above the larger fixed-$n$ error of $k$ and $k + 1$) and 0.00022 %
+above it from $n = 16$ on; absolute, at most 5.4/255 (at $n = 1.25$) and 0.0004/255 above
+the neighbouring fits. The shader's comment gives these figures as measured; the lobe
+did not rise anywhere on those $n$.
 
 The denominator is held at or above $10^{-3}$ on all of $[0, 1]$ (no pole); the base is cut
 to 0 from its first zero or turning point on, so the lobe is monotone, at most 1 and exactly
@@ -34,11 +43,28 @@ Schlick (1994); the source paper's formula (4), reconstructed, which it generali
 from __future__ import annotations
 
 from ..defaults import EPICENTER, MAX_SQUARINGS
-from ._base import LobeMethod, Prepared
+from ._base import LobeMethod, Prepared, RuntimeForm
 from ._families import check_family_options, high_first, pow2_rational_form
 from ._forms import check_integer_option, squaring_floor
 
 DEGREES = ((1, 1), (2, 1), (1, 2))
+
+
+def _check_options(numerator_degree, denominator_degree, squarings, criterion, epicenter):
+    """``(p, q, squarings, criterion, epicenter)`` checked, ``squarings=None`` as $6 - p - q$."""
+    p = check_integer_option("numerator_degree", numerator_degree, 1, 2)
+    q = check_integer_option("denominator_degree", denominator_degree, 1, 2)
+    if (p, q) not in DEGREES:
+        raise ValueError(
+            f"options numerator_degree = {p}, denominator_degree = {q}: the degrees must be "
+            "one of " + ", ".join(f"({a}, {b})" for a, b in DEGREES)
+        )
+    if squarings is None:
+        squarings = 6 - p - q
+    criterion, epicenter, squarings = check_family_options(
+        criterion, epicenter, squarings, 0, MAX_SQUARINGS
+    )
+    return p, q, squarings, criterion, epicenter
 
 
 def _prepare(
@@ -51,17 +77,8 @@ def _prepare(
 ) -> Prepared:
     from ..fitting.family_tables import fitted_family
 
-    p = check_integer_option("numerator_degree", numerator_degree, 1, 2)
-    q = check_integer_option("denominator_degree", denominator_degree, 1, 2)
-    if (p, q) not in DEGREES:
-        raise ValueError(
-            f"options numerator_degree = {p}, denominator_degree = {q}: the degrees must be "
-            "one of " + ", ".join(f"({a}, {b})" for a, b in DEGREES)
-        )
-    if squarings is None:
-        squarings = 6 - p - q
-    criterion, epicenter, squarings = check_family_options(
-        criterion, epicenter, squarings, 0, MAX_SQUARINGS
+    p, q, squarings, criterion, epicenter = _check_options(
+        numerator_degree, denominator_degree, squarings, criterion, epicenter
     )
     fit = fitted_family("pow2-rational", n, (p, q), squarings, criterion, epicenter)
     numerator, denominator = fit.coefficients[:p], fit.coefficients[p:]
@@ -86,6 +103,43 @@ def _prepare(
     )
 
 
+def _runtime(
+    numerator_degree: int = 1,
+    denominator_degree: int = 1,
+    squarings: int | None = None,
+    criterion: str = "relative",
+    epicenter: float = EPICENTER,
+) -> RuntimeForm:
+    from ..fitting.family_tables import (
+        check_runtime_epicenter,
+        column_notes,
+        column_runtime,
+        tabulated_runtime_columns,
+    )
+
+    p, q, squarings, criterion, _ = _check_options(
+        numerator_degree, denominator_degree, squarings, criterion, 0.6
+    )
+    check_runtime_epicenter(METHOD.name, criterion, epicenter)
+    columns = tabulated_runtime_columns(METHOD.name)
+    if ((p, q), squarings, criterion) not in columns:
+        accepted = "; ".join(
+            f"degrees ({a}, {b}) with squarings {j} ({c})" for (a, b), j, c in columns
+        )
+        raise ValueError(
+            f"options numerator_degree = {p}, denominator_degree = {q}, squarings = "
+            f"{squarings}, criterion = {criterion}: with a run-time n, {METHOD.name} takes "
+            f"the tabulated columns: {accepted}"
+        )
+    formula, arguments = column_runtime(METHOD.name, (p, q), squarings, criterion)
+    return RuntimeForm(
+        formula,
+        arguments,
+        {"degrees": [p, q], "squarings": squarings, "criterion": criterion},
+        column_notes(METHOD.name, (p, q), squarings, criterion),
+    )
+
+
 METHOD = LobeMethod(
     name="pow2-rational",
     formula=r"(p(x)/q(x))^{2^j},\ x = 1 - t,\ (\deg p, \deg q) \in \{(1,1), (2,1), (1,2)\}",
@@ -102,4 +156,5 @@ METHOD = LobeMethod(
     prepare=_prepare,
     description="(p(1-t)/q(1-t))^(2^j), p/q a fitted rational of degrees (1,1), (2,1), (1,2)",
     free_parameter="coefficients",
+    runtime=_runtime,
 )
