@@ -85,48 +85,75 @@ def test_stored_errors_are_those_of_the_stored_coefficients(column):
         assert measured >= fit.error * (1 - (2e-3 if criterion == "relative" else 1e-2))
 
 
-@pytest.mark.parametrize(
-    "column", [c for c in table_columns() if c[0] == "pow2-poly"], ids=lambda c: column_key(*c)
-)
-def test_a_search_from_the_stored_row_finds_nothing_better(column):
-    family, (degree,), squarings, criterion = column
-    n = 300
-    fit = tabulated(family, n, (degree,), squarings, criterion)
+def nelder_mead_search(family, degrees, squarings, criterion, n, coefficients):
+    """The error of the best point that scipy's Nelder-Mead finds from ``coefficients``
+    (in x), searching on a grid of its own and measured on one of two million cosines (a
+    coarse grid brackets the jump at the cut loosely, and a search on it exploits that).
+    The base is cut from its first zero or rise on, as the lobes are; a rational's
+    denominator is held at or above 1e-3 on [0, 1], as the fitter holds it."""
     width = 1 - 0.6 ** (1 / n)
-    if criterion == "relative":
-        x = width * np.linspace(0.0, 1.0, 2000)
-    else:
-        x = np.unique(
-            np.concatenate(
-                [np.linspace(0, 1, 1000), (1 - 1e-7 ** (1 / n)) * np.linspace(0, 1, 3000) ** 2]
-            )
-        )
-    y = (1 - x) ** n
-    powers = width ** np.arange(1, degree + 1)
+    powers = np.concatenate([width ** np.arange(1, d + 1) for d in degrees])
+    polyval = np.polynomial.polynomial.polyval
 
-    def worst(scaled):
-        c = np.concatenate([[1.0], np.asarray(scaled) / powers])
-        base = np.polynomial.polynomial.polyval(x, c)
+    def grid(points):
+        if criterion == "relative":
+            return width * np.linspace(0.0, 1.0, points)
+        live = (1 - 1e-7 ** (1 / n)) * np.linspace(0, 1, 3 * points // 4) ** 2
+        return np.unique(np.concatenate([np.linspace(0, 1, points // 4), live]))
+
+    def worst(scaled, x):
+        c = np.asarray(scaled) / powers
+        if family == "pow2-rational":
+            p = np.concatenate([[1.0], c[: degrees[0]]])
+            q = np.concatenate([[1.0], c[degrees[0] :]])
+            if polyval(np.linspace(0, 1, 257), q).min() < 1e-3:
+                return np.inf
+            base = polyval(x, p) / polyval(x, q)
+        else:
+            base = polyval(x, np.concatenate([[1.0], c]))
         bad = (base <= 0) | (np.diff(base, append=-np.inf) > 0)
         if bad.any():
             base = base.copy()
             base[np.argmax(bad) :] = 0.0
         f = base ** (2**squarings)
+        y = (1 - x) ** n
         return np.max(np.abs(f / y - 1)) if criterion == "relative" else np.max(np.abs(f - y))
 
-    start = np.array(fit.coefficients) * powers
+    coarse = grid(4000)
     found = optimize.minimize(
         worst,
-        start,
+        np.array(coefficients) * powers,
+        args=(coarse,),
         method="Nelder-Mead",
         options={"xatol": 1e-14, "fatol": 1e-18, "maxiter": 1500},
     )
-    # Relative fits are smooth minimax problems, solved to 1e-5. Under the absolute
-    # criterion the cut at the base's turn makes the error jump, the problem is non-smooth,
-    # and the fit can stop in a local minimum: up to 4 % above what this search finds
-    # (degree 4, one squaring, n = 300: 1.054e-3 against 1.019e-3).
-    slack = 1e-4 if criterion == "relative" else 5e-2
-    assert found.fun >= fit.error * (1 - slack)
+    return worst(found.x, grid(1 << 21))
+
+
+# Relative fits are smooth minimax problems, solved to 1e-5. Under the absolute criterion
+# the cut at the base's turn makes the error jump and the problem non-smooth, with local
+# minima; the fitter's polish (degree 4) lands within this of what the search finds.
+SEARCH_SLACK = {"relative": 1e-4, "absolute": 5e-3}
+
+
+@pytest.mark.parametrize(
+    "column",
+    [c for c in table_columns() if c[0] != "spherical-gaussian"],
+    ids=lambda c: column_key(*c),
+)
+@pytest.mark.parametrize("n", [64, 300, 777])
+def test_a_search_from_the_stored_row_finds_nothing_better(column, n):
+    family, degrees, squarings, criterion = column
+    fit = tabulated(family, n, degrees, squarings, criterion)
+    found = nelder_mead_search(family, degrees, squarings, criterion, n, fit.coefficients)
+    assert found >= fit.error * (1 - SEARCH_SLACK[criterion])
+
+
+@pytest.mark.parametrize("n", [10.5, 37.25, 300.5])
+def test_an_absolute_fit_on_demand_of_degree_4_is_near_a_search_from_it(n):
+    fit = fitted_family("pow2-poly", n, (4,), 1, "absolute")
+    found = nelder_mead_search("pow2-poly", (4,), 1, "absolute", n, fit.coefficients)
+    assert found >= fit.error * (1 - SEARCH_SLACK["absolute"])
 
 
 def test_lookup_uses_the_file_and_fits_the_rest(monkeypatch):

@@ -28,6 +28,13 @@ Algorithm
 3. Exchange: the local extrema of the error on a fine grid are refined by a bounded scalar
    search and added to the grid; step 2 runs again. Two rounds are enough for 4
    significant digits of the error.
+4. Polish (absolute criterion, four coefficients or more: ``pow2-poly`` of degree 4): the
+   cut makes that problem non-smooth, and steps 2 and 3 can stop well above a nearby
+   minimum; Nelder-Mead on the largest error, the cut's included, restarted while it
+   gains, then step 3 once more (:func:`_polish`). On the shipped columns of degree 4 it
+   lowered the error by 6 % (one squaring) and 11 % (none) at the median ``n``, by up to
+   25 % and more. Fits of fewer coefficients (degree 3, the rationals) gained nothing
+   measurable from it (under 0.01 %, at n = 3 to 700) and skip it.
 
 The variable is scaled by the epicenter's width $X = 1 - 0.6^{1/n}$ (so $u = x/X$), which
 keeps every coefficient near 1 whatever ``n``; the results are given in $x$.
@@ -375,6 +382,75 @@ def _solve(problem: _Problem, start=None) -> tuple[np.ndarray, float]:
     return a, _max_error(problem, a, u)
 
 
+# Nelder-Mead's polish of an absolute fit: at most this many restarts, each of at most
+# POLISH_ITERATIONS evaluations per coefficient, while a restart gains more than
+# POLISH_GAIN of the error.
+POLISH_RESTARTS = 3
+POLISH_ITERATIONS = 300
+POLISH_GAIN = 1e-4
+POLISH_POINTS = 1025
+# Below this absolute error a fit is exact up to float64 rounding: nothing to polish.
+POLISH_FLOOR = 1e-12
+# The polish runs for fits of at least this many coefficients (see fit_from_starts).
+POLISH_SIZE = 4
+
+
+def _absolute_error(problem: _Problem, a, u) -> float:
+    """The largest absolute error on ``u`` and at the cut itself, past which the error is
+    $t^n$ (largest at the cut, which a grid only brackets); ``inf`` where not finite."""
+    if problem.family == "pow2-rational" and not _denominator_holds(problem, a):
+        return math.inf
+    cut = problem.cut_u(a)
+    with np.errstate(all="ignore"):
+        e = problem.error(a, u, cut=cut)
+    if not np.all(np.isfinite(e)):
+        return math.inf
+    at_cut = problem.target(np.array([cut]))[0] if cut < problem.u_max else 0.0
+    return max(float(np.max(np.abs(e))), float(at_cut))
+
+
+def _polish(problem: _Problem, a: np.ndarray, fine: np.ndarray) -> np.ndarray:
+    """A derivative-free search for a lower absolute error near ``a``, then the exchange.
+
+    Under the absolute criterion the error jumps where the cut moves, which the linearized
+    steps of :func:`_slp` do not see, so they can stop short of the nearest minimum (see
+    step 4 of the module notes for what this gains).
+    Nelder-Mead on :func:`_absolute_error` (the cut included) on a grid of
+    :data:`POLISH_POINTS`, restarted while it gains, walks past that; :func:`_slp` on the
+    new extrema finishes. The result is kept only where it is better on ``fine``.
+    """
+    grid = problem.grid(POLISH_POINTS)
+    best_a, best = a, _absolute_error(problem, a, grid)
+    if not math.isfinite(best) or best <= POLISH_FLOOR:
+        return a
+    for _ in range(POLISH_RESTARTS):
+        result = optimize.minimize(
+            lambda c: _absolute_error(problem, c, grid),
+            best_a,
+            method="Nelder-Mead",
+            options={"xatol": 1e-12, "fatol": 1e-6 * best, "maxfev": POLISH_ITERATIONS * a.size},
+        )
+        gained = result.fun < best * (1.0 - POLISH_GAIN)
+        if result.fun < best:
+            best_a, best = np.asarray(result.x), float(result.fun)
+        if not gained:
+            break
+    u = np.unique(np.concatenate([problem.grid(257), _local_extrema(problem, best_a)]))
+    finished, _ = _slp(problem, best_a, u, radius=0.02)
+    polished = min((finished, best_a), key=lambda c: _absolute_error(problem, c, fine))
+    if _absolute_error(problem, polished, fine) < _absolute_error(problem, a, fine):
+        return polished
+    return a
+
+
+def _denominator_holds(problem: _Problem, a) -> bool:
+    """Whether a rational's denominator stays at or above :data:`DENOMINATOR_MIN` on
+    [0, 1] (checked where :meth:`_Problem.monotone_rows` holds it)."""
+    dp = problem.degrees[0]
+    everywhere = np.linspace(0.0, problem.u_max, 64)
+    return bool(np.all(_polynomial(everywhere, np.asarray(a)[dp:]) >= DENOMINATOR_MIN))
+
+
 # --------------------------------------------------------------------------- the public fit
 
 
@@ -473,7 +549,8 @@ def fit_from_starts(
 
     Under the absolute criterion the cut makes the problem non-smooth, with local minima;
     the relative fit (smooth, in the same scaled variable) is one more start (unless
-    ``relative_start`` is false), and the best of all is kept.
+    ``relative_start`` is false), and the best of all is kept and polished (step 4 of the
+    module notes, for four coefficients or more).
     """
     problem = _Problem(family, degrees, squarings, n, criterion, epicenter)
     relative_a = None
@@ -487,6 +564,8 @@ def fit_from_starts(
         candidates.append(_solve(problem, relative_a))
     fine = problem.grid(4001)
     a = min((c[0] for c in candidates), key=lambda c: _max_error(problem, c, fine))
+    if criterion == "absolute" and problem.size >= POLISH_SIZE:
+        a = _polish(problem, a, fine)
     coefficients = problem.in_x(a)
     cut = cut_point(family, degrees, coefficients, 1.0)
     error = measure_lobe(

@@ -19,7 +19,8 @@ Defaults: ``degree=3`` and ``squarings=None``, which means $j = 4 - d$ under the
 criterion and $j = 5 - d$ under the absolute one: four multiplications (relative) or five
 (absolute). For degrees 3 and 4 at these budgets (and the plain quartic) every integer
 $n \le 1024$ is read from ``data/families.json``; anything else is fitted on demand (a
-fraction of a second) and cached. At $n = 256$: 0.00031 % (relative, $d = 3$, $j = 1$)
+fraction of a second; about a second for degree 4 under the absolute criterion, which
+polishes its fit) and cached. At $n = 256$: 0.00031 % (relative, $d = 3$, $j = 1$)
 and 0.11/255 (absolute, $d = 3$, $j = 2$).
 
 With a run-time $n$ (``uniform=True`` in the shader exports) the coefficients and the cut are
