@@ -45,7 +45,9 @@ def test_every_method_exports_a_self_contained_function(method, uniform):
     for text in literals(lobe.code):
         assert math.isfinite(float(text))
     # lut's table, and with a run-time n the fitted families' tables of shipped fits.
-    tabled = method == "lut" or (uniform and method in ("pow2-poly", "spherical-gaussian"))
+    tabled = method == "lut" or (
+        uniform and method in ("pow2-poly", "pow2-rational", "spherical-gaussian")
+    )
     assert tabled == bool(lobe.textures) == bool(lobe.graph.tables())
 
 
