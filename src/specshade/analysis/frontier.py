@@ -272,7 +272,7 @@ def best_per_budget(rows: list, allow_extra: bool = False) -> dict:
 
 def _float32_error(method, n, options, criterion) -> float:
     if criterion == "relative":
-        low = 0.6 ** (1.0 / n)
+        low = EPICENTER ** (1.0 / n)
         t = (1.0 - (1.0 - low) * np.linspace(0.0, 1.0, 20001)).astype(np.float32)
         t = t[t.astype(np.float64) >= low]
     else:

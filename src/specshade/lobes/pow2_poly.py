@@ -126,7 +126,9 @@ def _runtime(
         from ._families import check_criterion_option
 
         squarings = default_squarings(degree, check_criterion_option(criterion))
-    criterion, _, squarings = check_family_options(criterion, 0.6, squarings, 0, MAX_SQUARINGS)
+    criterion, _, squarings = check_family_options(
+        criterion, EPICENTER, squarings, 0, MAX_SQUARINGS
+    )
     check_runtime_epicenter(METHOD.name, criterion, epicenter)
     columns = tabulated_runtime_columns(METHOD.name)
     if ((degree,), squarings, criterion) not in columns:

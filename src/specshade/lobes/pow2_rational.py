@@ -118,7 +118,7 @@ def _runtime(
     )
 
     p, q, squarings, criterion, _ = _check_options(
-        numerator_degree, denominator_degree, squarings, criterion, 0.6
+        numerator_degree, denominator_degree, squarings, criterion, EPICENTER
     )
     check_runtime_epicenter(METHOD.name, criterion, epicenter)
     columns = tabulated_runtime_columns(METHOD.name)

@@ -75,7 +75,7 @@ def _runtime(
         column_runtime,
     )
 
-    criterion, _, _ = check_family_options(criterion, 0.6, 0, 0, 0)
+    criterion, _, _ = check_family_options(criterion, EPICENTER, 0, 0, 0)
     if rate is not None:
         raise ValueError(
             "option rate is one lambda for one n: with a run-time n, spherical-gaussian takes "
