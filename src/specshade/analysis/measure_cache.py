@@ -14,6 +14,7 @@ import hashlib
 import inspect
 import json
 from collections.abc import Callable, Sequence
+from importlib import resources
 from pathlib import Path
 
 from .._files import write_json
@@ -46,19 +47,38 @@ def code_fingerprint(function: Callable | None = None) -> str:
     >>> len(code_fingerprint())
     64
     """
-    root = Path(__file__).resolve().parent.parent
+    root = resources.files("specshade")
     digest = hashlib.sha256(__version__.encode())
     try:
         source = inspect.getsourcefile(function) if function is not None else None
     except TypeError:  # a built-in function has no source file
         source = None
-    for path in [root / name for name in _FINGERPRINTED] + ([Path(source)] if source else []):
-        files = sorted(path.rglob("*")) if path.is_dir() else [path]
-        for file in files:
-            if file.is_file() and file.suffix in (".py", ".json"):
+    entries = [_package_entry(root, name) for name in _FINGERPRINTED]
+    for entry in entries + ([Path(source)] if source else []):
+        for file in _files_below(entry):
+            if file.name.endswith((".py", ".json")):
                 digest.update(file.name.encode())
                 digest.update(file.read_bytes())
     return digest.hexdigest()
+
+
+def _package_entry(root, name: str):
+    entry = root
+    for part in name.split("/"):
+        entry = entry.joinpath(part)
+    return entry
+
+
+def _files_below(entry) -> list:
+    """The files at or below ``entry`` (a path or a package resource), sorted by name."""
+    if entry.is_file():
+        return [entry]
+    if not entry.is_dir():
+        return []
+    found = []
+    for child in sorted(entry.iterdir(), key=lambda item: item.name):
+        found.extend(_files_below(child))
+    return found
 
 
 def _read_cache(path: Path | None, fingerprint: str) -> dict:
