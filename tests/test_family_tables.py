@@ -1,7 +1,9 @@
 """The shipped family tables: spot checks against independent measurements and searches.
 
-No test regenerates the tables: a few rows are re-measured in mpmath from their stored
-coefficients, and a Nelder-Mead search started from them must find nothing better.
+A few rows are re-measured in mpmath from their stored coefficients, a Nelder-Mead search
+started from them must find nothing better, and the first rows of every column are fitted
+afresh, as ``specshade tables --families`` fits them, and must agree to 4 significant
+digits.
 """
 
 from __future__ import annotations
@@ -177,3 +179,27 @@ def test_regenerating_a_few_rows_reproduces_the_file(tmp_path):
         assert written["error"][row] == pytest.approx(shipped.error, rel=1e-3)
     family_tables._shipped.cache_clear()
     family_tables._rows.cache_clear()
+
+
+REGENERATED_N = (1, 2, 3, 4, 5, 6)
+
+
+@pytest.mark.parametrize("column", table_columns(), ids=lambda column: column_key(*column))
+def test_every_column_starts_as_a_fresh_fit_of_it(shipped, column):
+    """The chain of fits from n = 1 reproduces the column's first rows: the error to 4
+    significant digits, and each coefficient to 4 digits of the largest one."""
+    fresh = family_tables.fit_column(column, REGENERATED_N)
+    stored = shipped["columns"][column_key(*column)]
+    for row, n in enumerate(REGENERATED_N):
+        index = shipped["n"].index(n)
+        assert fresh["error"][row] == pytest.approx(stored["error"][index], rel=1e-4, abs=1e-12), (
+            f"n = {n}"
+        )
+        scale = max(abs(c) for c in stored["coefficients"][index])
+        np.testing.assert_allclose(
+            fresh["coefficients"][row],
+            stored["coefficients"][index],
+            rtol=1e-4,
+            atol=1e-4 * scale,
+            err_msg=f"n = {n}",
+        )
