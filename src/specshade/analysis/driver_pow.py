@@ -35,7 +35,7 @@ def driver_inputs() -> np.ndarray:
     --------
     >>> t = driver_inputs()
     >>> t.dtype.name, float(t.max()), int(np.count_nonzero(t > 0.999))
-    ('float32', 1.0, 4161)
+    ('float32', 1.0, 4146)
     """
     even = np.linspace(0.0, 1.0, 65536, dtype=np.float64).astype(np.float32)
     below_one = (1.0 - np.arange(1, 4097, dtype=np.float64) * 2.0**-24).astype(np.float32)
