@@ -259,12 +259,12 @@ def test_run_benchmark_checks_every_argument_before_any_timing(monkeypatch, kwar
 
 @pytest.mark.parametrize("frame_size", ["0x0", "0x10", "10x0", "9000x10", "axb"])
 def test_cli_bench_refuses_a_bad_frame_size_before_any_timing(monkeypatch, capsys, frame_size):
-    import specshade.bench as bench
+    import specshade.cli.report as report
 
     def no_timing(*args, **kwargs):
         raise AssertionError("the benchmark ran before --frame-size was checked")
 
-    monkeypatch.setattr(bench, "run_benchmark", no_timing)
+    monkeypatch.setattr(report, "run_benchmark", no_timing)
     assert main(["bench", "--quick", "--frame-size", frame_size]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("specshade: error:") and frame_size in err[0]

@@ -159,8 +159,8 @@ def test_the_gl_renderer_takes_a_lobe_choice():
     available, reason = gl_available()
     if not available:
         pytest.skip(reason)
-    from specshade.gl import prepare_frame
-    from specshade.gl import render as render_gl
+    from specshade.render.gl_renderer import prepare_frame
+    from specshade.render.gl_renderer import render as render_gl
 
     def choose(n):
         return "exact" if n < 8 else ("pow2-schlick", {"squarings": 3})
@@ -263,9 +263,7 @@ def test_the_float32_formula_error_is_close_to_its_float64_error():
 
 
 def test_without_gl_the_comparison_says_so(monkeypatch):
-    import specshade.gl
-
-    monkeypatch.setattr(specshade.gl, "gl_available", lambda: (False, "no EGL here"))
+    monkeypatch.setattr(driver_pow, "gl_available", lambda: (False, "no EGL here"))
     result = driver_pow.driver_comparison(exponents=(16,), budgets=(5,), jobs=1)
     assert result["renderer"] is None and result["reason"] == "no EGL here"
     (row,) = result["rows"]

@@ -348,8 +348,8 @@ def three_build() -> Path:
 def three_spec(n: float, k_s: float) -> tuple[dict, object]:
     """The teapot as three draws it and the scene the software renderer draws: the same
     camera, lights and diffuse colour; ``k_s`` for the software renderer's material."""
-    from specshade.gl.renderer import depth_range
     from specshade.render.frame import resolve_frame, scene_geometry
+    from specshade.render.gl_renderer import depth_range
 
     scene = load_scene("teapot")
     default = Material()

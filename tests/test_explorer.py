@@ -92,8 +92,8 @@ def test_the_readout_records_are_the_library_measurements(data):
 
 
 def test_the_frame_is_the_software_renderers(data):
-    from specshade.gl.renderer import depth_range, world_to_clip
     from specshade.render.frame import resolve_frame, scene_geometry
+    from specshade.render.gl_renderer import depth_range, world_to_clip
 
     scene = data["scenes"]["teapot"]
     frame = resolve_frame("teapot", (scene["width"], scene["height"]), "phong", "half-vector")
@@ -120,7 +120,7 @@ def test_the_spheres_keep_their_own_exponents_and_labels():
 
 
 def test_the_page_shaders_are_the_gl_renderers_reflection_model():
-    from specshade.gl import renderer
+    from specshade.render import gl_renderer as renderer
 
     parts = shader_parts()
     fragment = parts["frame"]["fragment_prefix"] + parts["frame"]["fragment_suffix"]

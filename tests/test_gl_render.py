@@ -56,7 +56,7 @@ def require_gl():
 
 def gl_render(*args, **kwargs):
     require_gl()
-    from specshade.gl import render as render_gl
+    from specshade.render.gl_renderer import render as render_gl
 
     return render_gl(*args, **kwargs)
 
@@ -173,7 +173,7 @@ def test_png_is_written(tmp_path):
 
 def test_frame_benchmark_returns_frame_times():
     require_gl()
-    from specshade.gl import gl_frame_benchmark
+    from specshade.render.gl_benchmark import gl_frame_benchmark
 
     for read_back in (False, True):
         times = gl_frame_benchmark(
@@ -214,7 +214,7 @@ BAD_RENDERS = [
 
 @pytest.mark.parametrize("args, kwargs", BAD_RENDERS)
 def test_bad_arguments_fail_before_any_shader(monkeypatch, args, kwargs):
-    from specshade.gl import renderer
+    from specshade.render import gl_renderer as renderer
 
     def no_context():
         raise AssertionError("a GL context was requested before the arguments were checked")
@@ -264,7 +264,7 @@ def test_failure_is_remembered_and_reported(monkeypatch):
 def test_a_materials_own_exponent_outside_the_methods_range_names_the_material(monkeypatch):
     """As in the software renderer: an exponent of the scene's own (here 300, above the
     table's range) is named with its material, before any GL context is asked for."""
-    from specshade.gl import renderer
+    from specshade.render import gl_renderer as renderer
 
     def no_context():
         raise AssertionError("a GL context was requested before the arguments were checked")

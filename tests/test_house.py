@@ -1,7 +1,8 @@
 """The maintainer's rules of docs/maintaining.md, checked on the source tree.
 
 Imports are read from the syntax tree (``ast``) of every module under ``src/specshade``,
-those inside functions included, so a cycle cannot hide behind a lazy import.
+those inside functions included, so a cycle cannot hide behind a lazy import. Importing
+``a.b.c`` first runs the packages ``a`` and ``a.b``, so those count as imported too.
 """
 
 from __future__ import annotations
@@ -16,6 +17,13 @@ PACKAGE = SOURCE / "specshade"
 MAX_FILE_LINES = 600
 MAX_FUNCTION_LINES = 100
 
+# The third-party packages that an import inside a function may put off loading: heavy or
+# optional ones that a caller may not need (docs/maintaining.md, "Lazy imports"). numba and
+# scipy are not among them: ``import specshade`` loads both.
+HEAVY = frozenset(
+    {"trimesh", "moderngl", "wgpu", "matplotlib", "joblib", "PIL", "skimage", "playwright"}
+)
+
 
 def _modules() -> dict[str, Path]:
     modules = {}
@@ -27,26 +35,71 @@ def _modules() -> dict[str, Path]:
     return modules
 
 
-def _imported(module: str, path: Path, modules: dict) -> set[str]:
-    """The modules of ``modules`` that ``module`` imports anywhere in its text: ``from a
-    import b`` counts as importing ``a.b`` where that is a module, else ``a``."""
+def _targets(module: str, path: Path, node: ast.AST, modules: dict) -> set[str]:
+    """The names one import statement loads: ``from a import b`` counts as importing
+    ``a.b`` where that is a module, else ``a``."""
+    if isinstance(node, ast.Import):
+        return {alias.name for alias in node.names}
+    if not isinstance(node, ast.ImportFrom):
+        return set()
     package = module.split(".") if path.name == "__init__.py" else module.split(".")[:-1]
+    base = package[: len(package) - node.level + 1] if node.level else []
+    name = ".".join(base + ([node.module] if node.module else []))
     found = set()
-    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
-        if isinstance(node, ast.Import):
-            found.update(alias.name for alias in node.names)
-        elif isinstance(node, ast.ImportFrom):
-            base = package[: len(package) - node.level + 1] if node.level else []
-            name = ".".join(base + ([node.module] if node.module else []))
-            for alias in node.names:
-                child = f"{name}.{alias.name}"
-                found.add(child if child in modules else name)
+    for alias in node.names:
+        child = f"{name}.{alias.name}"
+        found.add(child if child in modules else name)
+    return found
+
+
+def _import_nodes(tree: ast.AST, in_function: bool = False):
+    """Every import statement of ``tree``, with whether it sits inside a function."""
+    for node in ast.iter_child_nodes(tree):
+        if isinstance(node, (ast.Import, ast.ImportFrom)):
+            yield node, in_function
+        inside = in_function or isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef))
+        yield from _import_nodes(node, inside)
+
+
+def _imported(module: str, path: Path, modules: dict, top_level: bool = False) -> set[str]:
+    """The modules of ``modules`` that ``module`` imports anywhere in its text (only outside
+    functions with ``top_level``), plus the top-level names of third-party packages when
+    ``top_level``."""
+    found = set()
+    for node, in_function in _import_nodes(ast.parse(path.read_text(encoding="utf-8"))):
+        if not (top_level and in_function):
+            found.update(_targets(module, path, node, modules))
+    if top_level:
+        return {t if t in modules else t.split(".")[0] for t in found} - {module}
     return {target for target in found if target in modules and target != module}
 
 
-def import_graph() -> dict[str, set[str]]:
+def import_graph(top_level: bool = False) -> dict[str, set[str]]:
     modules = _modules()
-    return {module: _imported(module, path, modules) for module, path in modules.items()}
+    return {
+        module: _imported(module, path, modules, top_level) for module, path in modules.items()
+    }
+
+
+def _packages_above(module: str) -> list[str]:
+    """The packages that importing ``module`` runs before it: ``a`` and ``a.b`` for ``a.b.c``."""
+    parts = module.split(".")
+    return [".".join(parts[:i]) for i in range(1, len(parts))]
+
+
+def with_packages(graph: dict[str, set[str]]) -> dict[str, set[str]]:
+    """``graph`` with the implicit edges of Python's import system: a module that imports
+    ``a.b.c`` also runs the ``__init__`` of ``a`` and ``a.b``. A module's own packages are
+    left out (they are running already when it is imported)."""
+    return {
+        module: {
+            above
+            for target in targets
+            for above in [*_packages_above(target), target]
+            if above in graph and above != module and above not in _packages_above(module)
+        }
+        for module, targets in graph.items()
+    }
 
 
 def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
@@ -99,6 +152,74 @@ def test_no_import_cycle_between_modules():
     graph = import_graph()
     assert len(graph) > 50  # the whole package was read
     assert cycles(graph) == []
+
+
+def test_a_cycle_through_a_package_init_is_found():
+    # The registry ``p`` imports the method ``q.m``, which imports the primitive ``p.a``:
+    # no module imports ``p`` by name, but importing ``p.a`` runs ``p/__init__.py``.
+    graph = {"p": {"p.a", "q.m"}, "p.a": set(), "q": set(), "q.m": {"p.a"}}
+    assert cycles(graph) == []
+    assert cycles(with_packages(graph)) == [["p", "q.m"]]
+
+
+@pytest.mark.xfail(strict=True, reason="lobes and fitting still import each other")
+def test_no_import_cycle_between_packages():
+    assert cycles(with_packages(import_graph())) == []
+
+
+def _top_level_closure(module: str, graph: dict[str, set[str]]) -> set[str]:
+    """What importing ``module`` loads: its packages, the modules its top-level imports name
+    and theirs, and the top-level names of the third-party packages among them."""
+    seen: set[str] = set()
+    pending = [*_packages_above(module), module]
+    while pending:
+        name = pending.pop()
+        if name in seen:
+            continue
+        seen.add(name)
+        for target in graph.get(name, ()):
+            pending.extend([*_packages_above(target), target] if target in graph else [target])
+    return seen
+
+
+def needless_lazy_imports(modules: dict[str, Path]) -> list[str]:
+    """The imports inside functions of a module of ``modules`` that load none of the
+    :data:`HEAVY` packages the importer does not load already."""
+    graph = {
+        module: _imported(module, path, modules, top_level=True)
+        for module, path in modules.items()
+    }
+    found = []
+    for module, path in sorted(modules.items()):
+        loaded = _top_level_closure(module, graph) & HEAVY
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        for node, in_function in _import_nodes(tree):
+            for target in sorted(_targets(module, path, node, modules)):
+                if in_function and target in modules:
+                    if not (_top_level_closure(target, graph) & HEAVY) - loaded:
+                        found.append(f"{module}:{node.lineno} imports {target}")
+    return found
+
+
+def test_a_needless_lazy_import_is_found(tmp_path):
+    texts = {
+        "__init__": "",
+        "user": "def f():\n    from . import light\n    from . import plots\n",
+        "light": "import numpy\n",
+        "plots": "from .drawing import figure\n",
+        "drawing": "import matplotlib\n",
+    }
+    modules = {}
+    for name, text in texts.items():
+        path = tmp_path / f"{name}.py"
+        path.write_text(text)
+        modules["package" if name == "__init__" else f"package.{name}"] = path
+    assert needless_lazy_imports(modules) == ["package.user:2 imports package.light"]
+
+
+@pytest.mark.xfail(strict=True, reason="lobes and fitting still import each other")
+def test_imports_inside_functions_load_heavy_packages_only():
+    assert needless_lazy_imports(_modules()) == []
 
 
 def _long_functions(path: Path):

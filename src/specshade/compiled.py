@@ -23,6 +23,7 @@ import threading
 
 import numpy as np
 
+from ._ops import _register_numba_overloads
 from .lobes._base import Prepared
 
 _KERNELS: dict = {}
@@ -74,8 +75,6 @@ def numba_available() -> bool:
     if not _STATE["checked"]:
         try:
             import numba  # noqa: F401
-
-            from ._ops import _register_numba_overloads
 
             _register_numba_overloads()
             _STATE["available"] = True

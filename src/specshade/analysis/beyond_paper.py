@@ -8,6 +8,19 @@ report (:mod:`specshade.analysis.measure_cache`), so that a second build reads t
 
 from __future__ import annotations
 
+from ..defaults import EPICENTER
+from ..fitting.family_tables import tabulated
+from .driver_pow import DRIVER_BUDGETS, driver_comparison
+from .frontier import (
+    FRONTIER_EXPONENTS,
+    FRONTIER_MULTIPLICATIONS,
+    best_per_budget,
+    extra_cost,
+    figure_family_frontier,
+    figure_shipped_errors,
+    frontier_grid,
+)
+from .lossless import LOSSLESS_SCENES, figure_lossless, lossless_comparison
 from .report_parts import Section, _e, _table
 
 __all__ = ["BEYOND_PAPER_STEPS", "build_beyond_paper"]
@@ -29,8 +42,6 @@ _SHORT = {"degree": "d", "squarings": "j", "numerator_degree": "p", "denominator
 
 def _formula(row: dict) -> str:
     """A formula in a few words: the method and its options, the defaults left out."""
-    from ..defaults import EPICENTER
-
     options = ", ".join(
         f"{_SHORT.get(key, key)} = {value}"
         for key, value in row["options"].items()
@@ -42,14 +53,6 @@ def _formula(row: dict) -> str:
 def frontier_part(context, jobs=None) -> str:
     """The frontier figure (both criteria, four exponents) and the best formula per budget."""
     from .figures import save_figure
-    from .frontier import (
-        FRONTIER_EXPONENTS,
-        FRONTIER_MULTIPLICATIONS,
-        best_per_budget,
-        extra_cost,
-        figure_family_frontier,
-        frontier_grid,
-    )
 
     cache = context.out_dir / CACHE_FOLDER / "frontier.json"
     grid = frontier_grid(cache=cache, jobs=jobs)
@@ -102,7 +105,6 @@ def frontier_part(context, jobs=None) -> str:
 def lossless_part(context) -> str:
     """The teapot and the spheres at the lossless budget, with the share of pixels off."""
     from .figures import save_figure
-    from .lossless import LOSSLESS_SCENES, figure_lossless, lossless_comparison
 
     rows, data, figures = [], [], []
     for scene, size in LOSSLESS_SCENES:
@@ -183,8 +185,6 @@ def _spheres_note(fixed: dict) -> str:
 
 def driver_part(context, jobs=None) -> str:
     """The GL driver's ``pow`` beside the best float32 formula per budget."""
-    from .driver_pow import DRIVER_BUDGETS, driver_comparison
-
     cache = context.out_dir / CACHE_FOLDER / "driver_pow.json"
     result = driver_comparison(cache=cache, jobs=jobs)
     context.write_json("driver_pow.json", result)
@@ -240,9 +240,7 @@ def _number(value) -> str:
 def shipped_fits_part(context) -> str:
     """The shipped fits against both targets, and the best shipped formula per budget at a
     few exponents (read from the shipped tables: no fit is made here)."""
-    from ..fitting.family_tables import tabulated
     from .figures import save_figure
-    from .frontier import FRONTIER_EXPONENTS, figure_shipped_errors
 
     figure, _ = figure_shipped_errors()
     save_figure(figure, context.out_dir / "beyond_paper.png")

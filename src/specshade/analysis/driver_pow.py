@@ -13,6 +13,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..fitting.best import best
+from ..gl import GLUnavailableError, evaluate_expression, gl_available
+from ..lobes import specular
+from .measure_cache import measure_all
+
 __all__ = [
     "DRIVER_BUDGETS",
     "DRIVER_EXPONENTS",
@@ -55,8 +60,6 @@ def driver_pow_values(n: float, t: np.ndarray) -> np.ndarray:
     GLUnavailableError
         Where no OpenGL context can be created.
     """
-    from ..gl import evaluate_expression
-
     return evaluate_expression(f"x > 0.0 ? pow(x, {float(n)!r}) : 0.0", t)
 
 
@@ -89,9 +92,6 @@ def float32_formula_error(n: float, max_multiplications: int) -> dict:
     >>> row["method"], row["float32_error"] < 1e-6
     ('pow2-poly', True)
     """
-    from ..fitting.best import best
-    from ..lobes import specular
-
     result = best(n, max_multiplications=max_multiplications, criterion="absolute")
     t = driver_inputs()
     values = specular(t, n, result.method, backend="numpy", **result.options)
@@ -126,9 +126,6 @@ def driver_comparison(
         :func:`float32_formula_error` gives it, with ``closer``: the formula is closer to
         $t^n$ than the driver's ``pow``).
     """
-    from ..gl import GLUnavailableError, gl_available
-    from .measure_cache import measure_all
-
     tasks = [(float(n), int(m)) for n in exponents for m in budgets]
     formulas = iter(measure_all(float32_formula_error, tasks, cache=cache, jobs=jobs))
     available, renderer = gl_available()

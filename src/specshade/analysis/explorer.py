@@ -16,7 +16,7 @@ Everything the page computes with comes from the library when the page is writte
   texture read with ``texelFetch``.
 * **The frame** is the software renderer's (:func:`specshade.render.render`) at the report's
   comparison sizes: the same framed camera, default lights, materials, ambient and
-  background, the reflection model of :mod:`specshade.gl.renderer` line for line (Phong
+  background, the reflection model of :mod:`specshade.render.gl_renderer` line for line (Phong
   shading, Blinn lobe, no energy normalization), and the sRGB encoding of
   :mod:`specshade.render.image`; the meshes are the scenes' own arrays. The deterministic
   frame at the page's default view therefore matches the software renderer's image
@@ -192,8 +192,8 @@ def frame_data(scene_name: str) -> dict:
     scene at the report's comparison size (the renderer's defaults: Phong shading, Blinn
     lobe, no energy normalization).
     """
-    from ..gl.renderer import MAX_LIGHTS, depth_range, world_to_clip
     from ..render.frame import resolve_frame
+    from ..render.gl_renderer import MAX_LIGHTS, depth_range, world_to_clip
     from .report_extras import COMPARISON_SIZE, SCENE_SIZES
 
     size = SCENE_SIZES.get(scene_name, COMPARISON_SIZE)
@@ -329,7 +329,7 @@ def shader_parts() -> dict:
     """The page's shaders around the lobes; the page joins the strings: a frame's fragment
     shader is ``prefix + exact lobe + method's lobe + suffix``, the plot's
     ``prefix + method's lobe + suffix``."""
-    from ..gl import renderer
+    from ..render import gl_renderer as renderer
 
     reflection = renderer.REFLECTION_GLSL.replace("{blinn_call}", "explorer_lobe(t)").replace(
         "{phong_call}", "explorer_lobe(t)"

@@ -22,7 +22,12 @@ import numpy as np
 
 from ..defaults import EPICENTER
 from ..fitting.best import _measure
+from ..fitting.family_tables import FAMILY_TABLE_N, table_columns, tabulated
+from ..lobes import specular
+from ..lobes._families import check_criterion_option
 from ..lobes.pow2_rational import DEGREES as RATIONAL_DEGREES
+from .measure_cache import measure_all
+from .opcount import operation_counts
 
 __all__ = [
     "FAMILY_GROUPS",
@@ -97,8 +102,6 @@ def measure_candidate(method: str, n: float, options: dict) -> dict | None:
     >>> measure_candidate("pow2-linear", 16.0, {"squarings": 4})["counts"]["multiplications"]
     5
     """
-    from .opcount import operation_counts
-
     try:
         counts = operation_counts(method, n, **options)
         relative, absolute = _measure(method, float(n), dict(options), EPICENTER)
@@ -153,8 +156,6 @@ def frontier_grid(
     dict
         ``{(criterion, n): rows}``, the rows as :func:`frontier` gives them.
     """
-    from .measure_cache import measure_all
-
     tasks = {n: _group_tasks(n, criteria, max_multiplications) for n in exponents}
     flat = [task[2] for n in exponents for task in tasks[n]]
     measured = iter(measure_all(measure_candidate, flat, cache=cache, jobs=jobs))
@@ -239,8 +240,6 @@ def frontier(
     >>> [row["family"] for row in rows if row["multiplications"] == 2][:1]
     ['pow2-poly']
     """
-    from ..lobes._families import check_criterion_option
-
     criterion = check_criterion_option(criterion)
     grid = frontier_grid((n,), (criterion,), max_multiplications, cache, jobs)
     return grid[(criterion, n)]
@@ -280,7 +279,6 @@ def _float32_error(method, n, options, criterion) -> float:
         t = np.concatenate(
             [1.0 - live * np.linspace(0.0, 1.0, 20001) ** 2, np.linspace(0.0, 1.0, 5001)]
         ).astype(np.float32)
-    from ..lobes import specular
 
     y = specular(t, n, method, backend="numpy", **options).astype(np.float64)
     exact = t.astype(np.float64) ** n
@@ -297,8 +295,6 @@ def target_sweep(n_values=range(1, 1025)) -> dict:
     The best formula within the budget is at least as good as the best shipped column, so
     these are bounds on what :func:`specshade.best` gives.
     """
-    from ..fitting.family_tables import tabulated
-
     budgets = {"relative": ((3, 1), (4, 0)), "absolute": ((3, 2), (4, 1), (4, 0))}
     result = {}
     for criterion, configs in budgets.items():
@@ -341,8 +337,6 @@ def figure_shipped_errors():
     2
     """
     from matplotlib.figure import Figure
-
-    from ..fitting.family_tables import FAMILY_TABLE_N, table_columns, tabulated
 
     figure = Figure(figsize=(10, 4))
     axes = figure.subplots(1, 2)

@@ -17,6 +17,9 @@ import dataclasses
 
 import numpy as np
 
+from ..fitting.best import best_choice
+from ..render import load_scene, render
+
 __all__ = [
     "LOSSLESS_MULTIPLICATIONS",
     "difference_steps",
@@ -63,8 +66,6 @@ def share_off(image: np.ndarray, reference: np.ndarray, mask: np.ndarray | None 
 def mesh_masks(scene, size, camera, lights) -> list[np.ndarray]:
     """For each mesh of ``scene``, the pixels it covers when drawn alone (same camera and
     lights, exact lobe): ``(H, W)`` booleans, one per mesh."""
-    from ..render import render
-
     masks = []
     background = np.asarray(scene.background, dtype=np.float32)
     for mesh in scene.meshes:
@@ -103,9 +104,6 @@ def lossless_comparison(scene_name: str, size, method=None, n: float = 64.0, **o
         ``lobes`` and ``exponents`` (per material), and ``mesh_shares`` (per mesh) where the
         scene has more than one mesh.
     """
-    from ..fitting.best import best_choice
-    from ..render import load_scene, render
-
     scene = load_scene(scene_name)
     camera = scene.framed_camera(size[0] / size[1])
     lights = scene.scene_lights(camera)

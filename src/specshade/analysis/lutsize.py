@@ -40,6 +40,7 @@ import numpy as np
 from scipy import optimize
 
 from .._validation import validate_choice
+from ..fitting import fit
 from ..lobes.lut import (
     INTERPOLATIONS,
     MAX_SAMPLES,
@@ -242,8 +243,6 @@ def required_samples(
     }
     measured = float("nan")
     if verify_with_fit:
-        from ..fitting import fit
-
         measured = fit(
             "lut", worst_n, epicenter=epicenter, samples=samples, interpolation=interpolation
         ).max_relative_error

@@ -23,10 +23,13 @@ from collections.abc import Iterable
 from pathlib import Path
 
 from .._files import write_text
+from .._version import __version__
 from ..lobes import get_method, method_names
 from ..lobes.lut import N_HIGH
 from .beyond_paper import BEYOND_PAPER_STEPS
+from .beyond_paper import build_beyond_paper as build
 from .claims import evaluate_claims
+from .explorer import explorer_section
 from .figures import FIGURES, save_figure
 from .lutsize import PAPER_BOUND_BYTES, lut_size_analysis
 from .metrics import measure
@@ -58,8 +61,6 @@ REPORT_N = (1, 2, 4, 8, 16, 32, 64, 128, 256)
 
 def build_intro(context: ReportContext) -> Section:
     """What specshade is, what the paper claims, and what is reconstructed."""
-    from .._version import __version__
-
     context.advance("introduction")
     body = f"""
 <p>specshade {_e(__version__)} is a Python library of approximations of the specular lobe of the
@@ -289,16 +290,12 @@ def build_data_files(context: ReportContext) -> Section:
 
 def build_explorer(context: ReportContext) -> Section:
     """``explorer.html`` beside the page: the lobe live in WebGL 2 (:mod:`.explorer`)."""
-    from .explorer import explorer_section
-
     return explorer_section(context)
 
 
 def build_beyond_paper(context: ReportContext) -> Section:
     """The fitted families, the frontier, the lossless pictures and the driver's ``pow``
     (:mod:`.beyond_paper`)."""
-    from .beyond_paper import build_beyond_paper as build
-
     return build(context)
 
 

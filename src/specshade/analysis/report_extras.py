@@ -9,7 +9,9 @@ from __future__ import annotations
 import html
 from pathlib import Path
 
+from ..bench import run_benchmark
 from ..lobes import method_names
+from ..render import compare
 from .report_parts import ReportContext, Section, SectionBuilder
 
 # Built-in scenes only: the report needs no file from outside the package.
@@ -62,8 +64,6 @@ def renderer_section(scenes=COMPARISON_SCENES, size=COMPARISON_SIZE, n=COMPARISO
     """Each method's image beside its difference from ``exact``, per scene (Phong shading)."""
 
     def build(context: ReportContext) -> Section:
-        from ..render import compare
-
         parts = [
             "<p>Phong shading (normals interpolated per pixel and renormalized), Blinn lobe, "
             f"{size[0]}&times;{size[1]} pixels (the spheres row wider), specular exponent "
@@ -103,8 +103,6 @@ def benchmark_section(quick: bool = True, kernel_size: int | None = None, frame_
     """A benchmark run (quick by default), clearly labelled with the machine it ran on."""
 
     def build(context: ReportContext) -> Section:
-        from ..bench import run_benchmark
-
         result = run_benchmark(quick=quick, size=kernel_size, frame_size=frame_size)
         context.write_json("bench.json", result)
         kernels = result["kernels"]

@@ -8,6 +8,7 @@ import numpy as np
 
 from .. import _files
 from ..lobes import method_names
+from ..render import validate_size
 from .frames import DEFAULT_FRAME_SIZE, frame_benchmark
 from .kernels import DEFAULT_SIZE, QUICK_SIZE, check_count, kernel_benchmark, machine_description
 
@@ -69,8 +70,6 @@ def run_benchmark(
     RuntimeError
         Where numba is not installed (the kernels' compiled path needs it).
     """
-    from ..render import validate_size
-
     for name, flag in (("quick", quick), ("frames", frames)):
         if not isinstance(flag, (bool, np.bool_)):
             raise ValueError(f"{name} = {flag!r} must be True or False")

@@ -12,6 +12,9 @@ triangle at 1920x1080), which load the rasterizer's set-up and its shading diffe
 
 from __future__ import annotations
 
+from ..gl import gl_available
+from ..render import load_scene, render, validate_size
+from ..render.gl_benchmark import gl_frame_benchmark
 from .kernels import time_call
 
 DEFAULT_SCENES = ("teapot", "knot")
@@ -60,12 +63,8 @@ def frame_benchmark(
     ValueError
         For a bad ``size`` or ``repeats``; for a bad method or ``n`` once its case is timed.
     """
-    from ..render import load_scene, render, validate_size
-
     gl_state = {"available": False, "renderer": None, "reason": "not asked for"}
     if gl:
-        from ..gl import gl_available
-
         available, reason = gl_available()
         gl_state = {"available": available, "renderer": None, "reason": reason}
 
@@ -122,8 +121,6 @@ def frame_benchmark(
 
 
 def _gl_record(scene, scene_name, method, n, size, repeats) -> dict:
-    from ..gl import gl_frame_benchmark
-
     pixels = size[0] * size[1]
     with_read_back = gl_frame_benchmark(scene, method, n, size, repeats, read_back=True)
     draw_only = gl_frame_benchmark(scene, method, n, size, repeats, read_back=False)

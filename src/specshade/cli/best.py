@@ -14,7 +14,18 @@ from __future__ import annotations
 
 import click
 
+from .._json import dumps
+from ..codegen import shader_source
+from ..codegen.emit import language_for
 from ..defaults import EPICENTER
+from ..fitting.best import best
+from ..fitting.family_tables import (
+    FAMILY_TABLE_N,
+    family_table_path,
+    generate_family_tables,
+    write_family_tables,
+)
+from .common import ArgumentError, check_writable_file, parse_epicenter, parse_exponent
 
 
 @click.command("best")
@@ -70,12 +81,6 @@ def best_command(
     n_text, max_mul, max_div, max_transcendental, criterion, epicenter, language, as_json
 ) -> None:
     """Print the most accurate lobe formula within a budget of operations, and its code."""
-    from .. import shader_source
-    from .._json import dumps
-    from ..codegen.emit import language_for
-    from ..fitting.best import best
-    from .common import ArgumentError, parse_epicenter, parse_exponent
-
     n = parse_exponent(n_text)
     epicenter = parse_epicenter(epicenter)
     try:
@@ -126,14 +131,6 @@ def best_command(
 
 def family_tables(out_path, n_max, jobs: int) -> None:
     """``specshade tables --families``: refit the shipped family tables through joblib."""
-    from ..fitting.family_tables import (
-        FAMILY_TABLE_N,
-        family_table_path,
-        generate_family_tables,
-        write_family_tables,
-    )
-    from .common import ArgumentError, check_writable_file
-
     full = len(FAMILY_TABLE_N)
     n_max = full if n_max is None else n_max
     if jobs == 0:

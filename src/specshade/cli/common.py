@@ -22,6 +22,7 @@ from .._json import dumps
 from .._validation import validate_epicenter, validate_exponent
 from ..defaults import EPICENTER
 from ..lobes import LobeMethod, get_method, method_names
+from ..render.pipeline import MAX_IMAGE_SIDE
 
 PROG = "specshade"
 DEFAULT_REPORT_DIR = "specshade-report"
@@ -366,7 +367,6 @@ def parse_size(text: str) -> tuple[int, int]:
     match = _SIZE.fullmatch(text)
     if match is None:
         raise ArgumentError(f"size {text!r} is not of the form WxH, e.g. 640x480")
-    from ..render.pipeline import MAX_IMAGE_SIDE
 
     sides = []
     for name, digits in (("width", match.group(1)), ("height", match.group(2))):

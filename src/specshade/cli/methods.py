@@ -9,7 +9,11 @@ import click
 from rich.table import Table
 from rich.text import Text
 
+from ..analysis.metrics import measure
+from ..fitting import fit
+from ..fitting.tables import generate_tables, table_path, write_tables
 from ..lobes import get_method, method_names
+from .best import family_tables
 from .common import (
     ArgumentError,
     _echo_json,
@@ -74,8 +78,6 @@ def fit_command(
     method_name: str, n_text: str, epicenter: float, option_pairs, as_json: bool
 ) -> None:
     """Fit METHOD for exponent N and report its error on the epicenter."""
-    from .. import fit
-
     record, n, options = parse_method_arguments(method_name, n_text, option_pairs)
     epicenter = parse_epicenter(epicenter)
     result = fit(record.name, n, epicenter, **options).to_dict()
@@ -117,8 +119,6 @@ def errors_command(
     methods_text: str, n_text: str, epicenter: float, option_pairs, as_json: bool
 ) -> None:
     """Measure error, monotonicity and operation counts of methods over exponents."""
-    from ..analysis.metrics import measure
-
     records = parse_method_list(methods_text)
     exponents = parse_exponent_list(n_text)
     epicenter = parse_epicenter(epicenter)
@@ -189,11 +189,7 @@ def errors_command(
 )
 def tables_command(out_path: Path | None, n_max: int | None, families: bool, jobs: int) -> None:
     """Regenerate the shipped tables of fitted parameters (n = 1..256, epicenter 0.6)."""
-    from ..fitting.tables import generate_tables, table_path, write_tables
-
     if families:
-        from .best import family_tables
-
         return family_tables(out_path, n_max, jobs)
     n_max = 256 if n_max is None else n_max
     if n_max > 256:

@@ -5,9 +5,12 @@ from __future__ import annotations
 import math
 
 import click
+import numpy as np
 from rich.table import Table
 from rich.text import Text
 
+from ..lobes import prepare
+from ..render import Light, compare, load_scene, render, validate_size
 from ..render.pipeline import BACKENDS
 from ..render.shading import COSINES, SHADINGS
 from .common import (
@@ -100,8 +103,6 @@ _view_options = [
 
 def parse_view_options(view_text, crease_text, light_texts) -> dict:
     """``load_scene`` keywords from ``--view``, ``--crease-angle`` and ``--light``."""
-    from ..render import Light
-
     keywords: dict = {}
     if view_text is not None:
         keywords["view_direction"] = parse_direction(view_text, "--view")
@@ -120,10 +121,6 @@ _with_view_options = option_group(_view_options, "scene_keywords", parse_view_op
 
 def load_cli_scene(scene_text: str, keywords: dict):
     """The scene of ``--scene`` with the view options applied."""
-    import numpy as np
-
-    from ..render import load_scene
-
     scene = load_scene(scene_text, **keywords)
     view = keywords.get("view_direction")
     if view is not None and scene.camera is None:
@@ -196,8 +193,6 @@ def render_command(
     """Render a scene with one lobe method and write a PNG."""
     record, n, options = parse_method_arguments(method_name, n_text, option_pairs)
     size = parse_size(size_text)
-    from ..lobes import prepare
-    from ..render import render, validate_size
 
     validate_size(size)
     prepare(record.name, n, **options)  # the options' values, before the scene is loaded
@@ -251,8 +246,6 @@ def compare_command(
     as_json,
 ) -> None:
     """Compare methods as pictures: each image beside its difference from exact."""
-    from ..render import compare
-
     records = parse_method_list(methods_text)
     n = parse_exponent(n_text)
     size = parse_size(size_text)

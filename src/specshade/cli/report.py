@@ -7,6 +7,9 @@ from pathlib import Path
 import click
 from rich.table import Table
 
+from ..analysis.report_extras import default_extra_sections
+from ..bench import run_benchmark, write_json
+from ..render import validate_size
 from .common import (
     DEFAULT_REPORT_DIR,
     ArgumentError,
@@ -43,7 +46,6 @@ def report_command(out_dir: Path, renders: bool, bench: bool) -> None:
     """Write the full report (claims, figures, methods, pictures, benchmark) into --out."""
     try:
         from ..analysis.report import write_report
-        from ..analysis.report_extras import default_extra_sections
     except ImportError as error:
         raise click.ClickException(f"the report module cannot be loaded: {error}") from None
     check_writable_directory(out_dir)
@@ -87,9 +89,6 @@ def bench_command(
 ) -> None:
     """Time every method's numpy and compiled paths beside numpy.power and the copy floor,
     and whole frames of the renderer."""
-    from ..bench import run_benchmark, write_json
-    from ..render import validate_size
-
     # Every argument is checked before the first kernel is timed.
     frame_size = parse_size(frame_size_text)
     try:

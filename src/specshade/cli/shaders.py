@@ -3,9 +3,14 @@
 from __future__ import annotations
 
 import click
+import numpy as np
 
 from .. import _files
 from .._validation import validate_choice
+from ..codegen import shader_source
+from ..codegen.emit import language_for
+from ..codegen.three import TARGETS, three_patch
+from ..glsl import export_lobe
 from ..glsl.export import ARCCOS_MODES, ONE_MINUS_T_FORMS, PRECISIONS
 from .common import (
     ArgumentError,
@@ -23,8 +28,6 @@ from .common import (
 def shader_arguments(language, version, method_name, n_text, uniform, option_pairs, out_path):
     """The checked ``(record, n, options)`` of a shader command (``n`` is ``None`` with
     ``--uniform``), every argument refused before any code is made."""
-    from ..codegen.emit import language_for
-
     try:
         language_for(language, version)
     except ValueError as error:
@@ -90,8 +93,6 @@ def glsl_command(
     method_name, n_text, uniform, precision, one_minus_t, arccos, version, out_path, option_pairs
 ) -> None:
     """Print METHOD as a self-contained GLSL function float spec_lobe(float t)."""
-    from ..glsl import export_lobe
-
     record, n, options = shader_arguments(
         "glsl", version, method_name, n_text, uniform, option_pairs, out_path
     )
@@ -113,7 +114,6 @@ def glsl_command(
             )
         click.echo(lobe.code, nl=not lobe.code.endswith("\n"))
         return
-    import numpy as np
 
     # Everything is computed: check every path, then write all the files or none.
     files: dict = {out_path: lobe.code.encode("utf-8")}
@@ -154,9 +154,6 @@ def shader_command(
     language, target, method_name, n_text, uniform, version, fma, out_path, option_pairs
 ) -> None:
     """Print METHOD as a function spec_lobe in a shader language, traced from its formula."""
-    from ..codegen import shader_source
-    from ..codegen.three import TARGETS, three_patch
-
     if target is not None:
         try:
             validate_choice(target, TARGETS, "--target", ignore_case=True)

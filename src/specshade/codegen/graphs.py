@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._validation import clamp_cosine
+from ..lobes import _frozen_options, get_method, prepare
 from .trace import Graph, Traced, _finish, _Recorder, trace
 
 __all__ = ["method_graph", "trace_method", "trace_runtime"]
@@ -27,8 +28,6 @@ def trace_method(method: str, n, **options) -> Graph:
     Graph
         With the method's canonical name, ``n``, parameters and formula recorded.
     """
-    from ..lobes import get_method, prepare
-
     record = get_method(method)
     prepared = prepare(method, n, **options)
     return trace(
@@ -65,8 +64,6 @@ def trace_runtime(method: str, **options) -> Graph:
     >>> [node.value for node in graph.inputs], graph.n is None
     (['t', 'n'], True)
     """
-    from ..lobes import _frozen_options, get_method
-
     record = get_method(method)
     if record.runtime is None:
         raise ValueError(f"method {record.name!r} has no form with a run-time n")

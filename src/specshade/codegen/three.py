@@ -32,6 +32,9 @@ from __future__ import annotations
 
 import json
 
+from ..lobes import canonical_name
+from . import shader_source
+
 __all__ = ["TARGETS", "THREE_CHUNK", "THREE_INCLUDE", "three_patch"]
 
 TARGETS = ("three",)
@@ -125,9 +128,6 @@ def three_patch(method: str, n, **options) -> str:
     >>> "export function applySpecshadeLobe(material)" in module
     True
     """
-    from ..lobes import canonical_name
-    from . import shader_source
-
     code = shader_source(method, n, language="glsl", version="300 es", **options)
     method = canonical_name(method)
     n_value = float(n)

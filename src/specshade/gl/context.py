@@ -13,6 +13,7 @@ from __future__ import annotations
 import ctypes
 import glob
 import threading
+from collections import OrderedDict
 from contextlib import contextmanager
 
 __all__ = [
@@ -176,8 +177,6 @@ class ProgramCache:
     :func:`current_gl_context`."""
 
     def __init__(self, capacity: int = 64):
-        from collections import OrderedDict
-
         self.capacity = int(capacity)
         self._programs: OrderedDict = OrderedDict()
 

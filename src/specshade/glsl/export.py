@@ -92,6 +92,7 @@ from ..codegen.evaluate import evaluate
 from ..codegen.graphs import method_graph
 from ..codegen.rewrite import rewrite
 from ..codegen.trace import Graph, Node, trace
+from ..fitting import fit as measure
 from ..lobes import Prepared, canonical_name, get_method
 from ..lobes._forms import arccos_cephes
 from ..lobes.pow2_schlick import RUNTIME_SQUARINGS
@@ -295,8 +296,6 @@ def _table_texture(values: np.ndarray) -> np.ndarray:
 
 
 def _measured_lines(method: str, n: float, options: dict) -> list[str]:
-    from ..fitting import fit as measure
-
     measured = measure(method, n, **options)
     return [
         f"max relative error {100 * measured.max_relative_error:.3g} % on the epicenter "

@@ -59,6 +59,7 @@ import numpy as np
 
 from ..codegen.evaluate import evaluate
 from ..defaults import EPICENTER
+from ..fitting import fit
 from .export import cross_form, glsl_graph
 
 __all__ = [
@@ -188,8 +189,6 @@ def fp16_max_relative_error(
 def fp16_error_table(cases=FP16_TABLE_CASES, inputs: str = "vectors") -> list[dict]:
     """The module's table: per case the float64 error of the method and the fp16 errors of
     the direct and the cross-product form, in per cent."""
-    from ..fitting import fit
-
     rows = []
     for method, n, options in cases:
         rows.append(

@@ -26,6 +26,7 @@ import numpy as np
 
 from .._files import write_together
 from .._json import dumps
+from ..lobes import canonical_name
 from .image import png_bytes
 from .pipeline import render, validate_size
 from .scene import Scene, load_scene
@@ -90,8 +91,6 @@ def image_metrics(reference: np.ndarray, image: np.ndarray) -> dict:
 
 
 def _method_options(methods) -> dict:
-    from ..lobes import canonical_name
-
     if isinstance(methods, str):
         methods = [methods]
     if isinstance(methods, dict):

@@ -1,9 +1,9 @@
 """What both renderers start from: a frame's checked arguments and a scene's geometry.
 
 The software renderer (:mod:`specshade.render.pipeline`) and the OpenGL one
-(:mod:`specshade.gl.renderer`) resolve a frame the same way here, so that they draw the same
-picture: the size, the shading and cosine choices, the framed camera and the scene's lights,
-every mesh in one set of arrays, and each material's exponent.
+(:mod:`specshade.render.gl_renderer`) resolve a frame the same way here, so that they draw
+the same picture: the size, the shading and cosine choices, the framed camera and the
+scene's lights, every mesh in one set of arrays, and each material's exponent.
 """
 
 from __future__ import annotations
@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._validation import validate_choice, validate_exponent
+from ..lobes import get_method
 from .camera import Camera
 from .lobe_choice import lobe_record
 from .material import Material
@@ -190,8 +191,6 @@ def material_exponents(materials, n, method: str | None = None) -> list[float]:
     default = None if n is None else validate_exponent(n)
     low, high = -math.inf, math.inf
     if method is not None:
-        from ..lobes import get_method
-
         record = get_method(method)
         low, high = record.n_range
     exponents = []

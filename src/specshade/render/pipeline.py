@@ -7,6 +7,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..lobes import canonical_name, prepare
 from .camera import Camera
 from .frame import (  # noqa: F401 - part of the renderer's interface
     DEFAULT_SIZE,
@@ -20,6 +21,7 @@ from .frame import (  # noqa: F401 - part of the renderer's interface
     scene_geometry,
     validate_size,
 )
+from .gl_renderer import render as render_with_gl
 from .image import RenderResult
 from .lobe_choice import LobeChoice, lobes_per_exponent
 from .parallel import run_in_parallel, thread_count
@@ -108,7 +110,8 @@ def render(
         Overrides the scene's lights: a sequence of :class:`~specshade.render.scene.Light`.
     backend
         ``"software"`` (this rasterizer) or ``"gl"``: the same scene, camera, lights and
-        shading drawn by OpenGL with the method's exported GLSL (:func:`specshade.gl.render`).
+        shading drawn by OpenGL with the method's exported GLSL
+        (:func:`specshade.render.gl_renderer.render`).
     **options
         The lobe method's own options, as for :func:`specshade.specular`.
 
@@ -134,8 +137,6 @@ def render(
     """
     backend = checked_choice(backend, BACKENDS, "backend")
     if backend == "gl":
-        from ..gl import render as render_with_gl
-
         views = {"camera": camera, "lights": lights, "cull_back_faces": cull_back_faces}
         return render_with_gl(scene, method, n, size, shading, cosine, normalize=normalize,
                               **views, **options)  # fmt: skip
@@ -171,8 +172,6 @@ class LobeSetUp(NamedTuple):
 
 def set_up_lobe(frame, geometry, method, n, normalize, options) -> LobeSetUp:
     """Prepare ``method`` for each material's exponent, and the shading model's arrays."""
-    from ..lobes import canonical_name, prepare
-
     single = None if callable(method) else canonical_name(method)
     exponents = material_exponents(geometry.materials, n, single)
     choices = lobes_per_exponent(method, exponents, options)

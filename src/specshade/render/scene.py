@@ -48,6 +48,7 @@ import numpy as np
 
 from .._validation import validate_choice
 from .camera import Camera, as_vector, frame_points, unit
+from .knot import knot_mesh
 from .material import (  # noqa: F401 - N_MIN, N_MAX: part of this module's interface
     N_MAX,
     N_MIN,
@@ -58,6 +59,7 @@ from .material import (  # noqa: F401 - N_MIN, N_MAX: part of this module's inte
 )
 from .mesh import MESH_EXTENSIONS, Mesh, closed_grid_corners, make_mesh
 from .mesh_files import load_mesh_file
+from .teapot import DEFAULT_SUBDIVISIONS, teapot_mesh
 
 MESHES_ENVIRONMENT_VARIABLE = "SPECSHADE_MESHES"
 SPHERES_EXPONENTS = (1, 4, 16, 64, 256)
@@ -576,13 +578,9 @@ def _build_scene(name_or_path, normals, crease_angle, weighting, subdivisions) -
     if key == "spheres":
         return spheres_scene(subdivisions=4 if subdivisions is None else subdivisions)
     if key == "teapot":
-        from .teapot import DEFAULT_SUBDIVISIONS, teapot_mesh
-
         mesh = teapot_mesh(DEFAULT_SUBDIVISIONS if subdivisions is None else subdivisions)
         return Scene((mesh,), view_direction=TEAPOT_VIEW, name="teapot")
     if key == "knot":
-        from .knot import knot_mesh
-
         return Scene((knot_mesh(),), view_direction=KNOT_VIEW, name="knot")
     shared = shared_mesh_names()
     if key in shared:

@@ -52,6 +52,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from .. import compiled
 from .raster import HALF_PIXEL, STATE_BACK, SUBPIXEL, original_weights
 
 SHADINGS = ("flat", "gouraud", "phong")
@@ -375,8 +376,6 @@ def stack_lobe_constants(prepared_per_material) -> tuple:
     Returns ``(function, arrays, literals)``; ``literals`` are the ``(position, value)`` of
     integer constants that every material shares (see :func:`kernels_for`).
     """
-    from .. import compiled
-
     scalars = [compiled.scalar_lobe(p) for p in prepared_per_material]
     groups: dict = {}  # (function, signature) -> the materials that use it
     for index, (function, args) in enumerate(scalars):

@@ -305,7 +305,7 @@
   }
 
   function orbitCamera(scene) {
-    // The software renderer's projection (specshade.gl.renderer.world_to_clip) for the
+    // The software renderer's projection (specshade.render.gl_renderer.world_to_clip) for the
     // orbited eye, with the depth range widened to keep the scene between the planes.
     const eye = orbit.eye, target = scene.target, up = unit(scene.up);
     const forward = unit(sub(target, eye));

@@ -13,9 +13,9 @@ from __future__ import annotations
 import statistics
 import time
 
-from ..render.frame import DEFAULT_SIZE
-from .context import current_gl_context
-from .renderer import prepare_frame
+from ..gl.context import current_gl_context
+from .frame import DEFAULT_SIZE
+from .gl_renderer import prepare_frame
 
 __all__ = ["gl_frame_benchmark"]
 
@@ -33,12 +33,13 @@ def gl_frame_benchmark(
     cosine: str = "half-vector",
     **options,
 ) -> dict:
-    """Median, minimum and maximum seconds per frame of :func:`specshade.gl.render`.
+    """Median, minimum and maximum seconds per frame of the GL renderer
+    (:func:`specshade.render.gl_renderer.render`).
 
     Parameters
     ----------
     scene, method, n, size, shading, cosine, **options
-        As for :func:`specshade.gl.render`.
+        As for :func:`specshade.render.gl_renderer.render`.
     repeats
         Timed frames (at least 1).
     warmup

@@ -42,22 +42,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..gl.context import ProgramCache, current_gl_context, release_later
+from ..gl.evaluate import lobe_textures
 from ..glsl import export_lobe
-from ..render.camera import Camera
-from ..render.frame import (
+from ..lobes import canonical_name
+from .camera import Camera
+from .frame import (
     DEFAULT_SIZE,
     frame_record,
     material_exponents,
     resolve_frame,
     scene_geometry,
 )
-from ..render.image import RenderResult
-from ..render.lobe_choice import LobeChoice, lobes_per_exponent
-from ..render.scene import Scene
-from ..render.shading import energy_normalization
-from .context import ProgramCache, current_gl_context, release_later
-from .evaluate import lobe_textures
-from .shaders import (  # noqa: F401 - the shader texts are part of this module's interface
+from .gl_shaders import (  # noqa: F401 - the shader texts are part of this module's interface
     COLOR_FRAGMENT,
     FLAT_VERTEX,
     FRAGMENT_SHADER,
@@ -68,6 +65,10 @@ from .shaders import (  # noqa: F401 - the shader texts are part of this module'
     REFLECTION_GLSL,
     VERTEX_SHADER,
 )
+from .image import RenderResult
+from .lobe_choice import LobeChoice, lobes_per_exponent
+from .scene import Scene
+from .shading import energy_normalization
 
 __all__ = ["MAX_LIGHTS", "GLFrame", "prepare_frame", "render"]
 
@@ -216,7 +217,7 @@ class GLFrame:
 
     Made by :func:`prepare_frame`; :meth:`draw` renders into the framebuffer,
     :meth:`finish` waits for the driver, :meth:`read` returns the linear image. Keeping the
-    set-up apart is what lets :func:`~specshade.gl.benchmark.gl_frame_benchmark` time frames
+    set-up apart is what lets :func:`~specshade.render.gl_benchmark.gl_frame_benchmark` time frames
     alone. Call :meth:`release` when done.
 
     Parameters
@@ -365,8 +366,6 @@ def _set_up_draws(context, scene, geometry, exponents, exported, shading, cosine
 def _export_lobes(geometry, method, n, options, **export_options) -> tuple:
     """Each material's exponent, its ``(method, options)`` and the exported lobe of each
     distinct exponent."""
-    from ..lobes import canonical_name
-
     single = None if callable(method) else canonical_name(method)
     exponents = material_exponents(geometry.materials, n, single)
     choices = lobes_per_exponent(method, exponents, options)
