@@ -33,9 +33,9 @@ from specshade import fit, get_method, method_names, specular
 from specshade._validation import EPICENTER_MIN
 from specshade.cli import main
 from specshade.codegen import trace_runtime
+from specshade.forms.primitives import PARAMETER_MAX, PARAMETER_MIN
 from specshade.glsl import export_lobe, glsl_function
 from specshade.lobes import _prepare_cached, prepare
-from specshade.lobes._forms import PARAMETER_MAX, PARAMETER_MIN
 
 HUGE = 10**400
 HUGER = 10**5000  # past Python's 4300-digit limit on int <-> str

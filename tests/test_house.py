@@ -162,7 +162,6 @@ def test_a_cycle_through_a_package_init_is_found():
     assert cycles(with_packages(graph)) == [["p", "q.m"]]
 
 
-@pytest.mark.xfail(strict=True, reason="lobes and fitting still import each other")
 def test_no_import_cycle_between_packages():
     assert cycles(with_packages(import_graph())) == []
 
@@ -217,7 +216,6 @@ def test_a_needless_lazy_import_is_found(tmp_path):
     assert needless_lazy_imports(modules) == ["package.user:2 imports package.light"]
 
 
-@pytest.mark.xfail(strict=True, reason="lobes and fitting still import each other")
 def test_imports_inside_functions_load_heavy_packages_only():
     assert needless_lazy_imports(_modules()) == []
 

@@ -14,7 +14,7 @@ from specshade._validation import (
     validate_epicenter,
     validate_exponent,
 )
-from specshade.lobes._forms import check_integer_option, check_positive_float
+from specshade.forms.primitives import check_integer_option, check_positive_float
 
 
 class TestValidateExponent:

@@ -10,9 +10,9 @@ from __future__ import annotations
 from ._version import __version__
 from .analysis import inflection_point, operation_counts
 from .codegen import shader_source
-from .fitting import FitResult, fit
-from .fitting.best import BestResult, best, best_choice
 from .lobes import METHODS, LobeMethod, canonical_name, get_method, method_names, specular
+from .selection.best import BestResult, best, best_choice
+from .selection.fit import FitResult, fit
 
 __all__ = [
     "__version__",

@@ -24,7 +24,7 @@ import threading
 import numpy as np
 
 from ._ops import _register_numba_overloads
-from .lobes._base import Prepared
+from .forms.base import Prepared
 
 _KERNELS: dict = {}
 _SCALARS: dict = {}

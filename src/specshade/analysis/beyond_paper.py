@@ -133,7 +133,7 @@ def lossless_part(context) -> str:
         "<p>At most five multiplications, no division, absolute criterion: each material "
         'takes the formula <code>best(n, max_multiplications=5, criterion="absolute")</code> '
         "picks for its own exponent (the renderer's lobe choice, "
-        "<code>specshade.fitting.best.best_choice</code>), against the exact lobe; Phong "
+        "<code>specshade.selection.best.best_choice</code>), against the exact lobe; Phong "
         "shading, default camera and lights, 8-bit sRGB values.</p>"
         + _table(
             ["picture", "size", "formulas", "pixels off by > 1/255", "largest step", "per mesh"],

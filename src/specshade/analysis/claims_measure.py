@@ -27,9 +27,9 @@ from functools import cache
 import numpy as np
 
 from .._ops import UFUNC_KINDS, OpCounter
-from ..fitting import fit
 from ..lobes import method_names, prepare, specular
 from ..lobes.pow2_schlick import DEFAULT_TARGET_ERROR
+from ..selection.fit import fit
 from .inflection import (
     inflection_ordinate,
     inflection_point,

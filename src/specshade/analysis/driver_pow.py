@@ -13,9 +13,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..fitting.best import best
 from ..gl import GLUnavailableError, evaluate_expression, gl_available
 from ..lobes import specular
+from ..selection.best import best
 from .measure_cache import measure_all
 
 __all__ = [

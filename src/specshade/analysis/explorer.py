@@ -41,13 +41,23 @@ import base64
 import html
 import json
 from importlib import resources
+from pathlib import Path
 
 import numpy as np
 
 from .._files import write_text
 from .._ops import COUNT_KEYS
+from .._version import __version__
 from ..defaults import EPICENTER
+from ..glsl import export_lobe
+from ..glsl.export import UNIFORM_SQUARINGS
 from ..lobes import get_method, method_names
+from ..render import gl_renderer as renderer
+from ..render.frame import resolve_frame, scene_geometry
+from ..render.gl_renderer import MAX_LIGHTS, depth_range, world_to_clip
+from .metrics import measure
+from .report_extras import COMPARISON_SIZE, SCENE_SIZES
+from .report_parts import Section
 
 __all__ = [
     "EXPLORER_N",
@@ -83,8 +93,6 @@ def explorer_lobe(method: str, name: str = "spec_lobe", **options) -> dict:
 
     The one call into the shader export that the page uses.
     """
-    from ..glsl import export_lobe
-
     lobe = export_lobe(method, uniform=True, name=name, version="300 es", **options)
     textures = {
         sampler: {
@@ -107,15 +115,11 @@ def _default_variant(method: str) -> int | None:
     option, _ = VARIANT_OPTIONS[method]
     default = get_method(method).options[option]
     if default is None:  # the pow2 methods pick j per n: a run-time n takes the fixed one
-        from ..glsl.export import UNIFORM_SQUARINGS
-
         return UNIFORM_SQUARINGS
     return int(default)
 
 
 def _records(method: str, options: dict) -> list[dict]:
-    from .metrics import measure
-
     low, high = get_method(method).n_range
     keys = ("n", "params", "max_rel_error", "max_abs_error", "monotonic", *COUNT_KEYS)
     records = []
@@ -152,8 +156,6 @@ def method_data(method: str) -> dict:
 
 
 def _geometry(scene) -> dict:
-    from ..render.frame import scene_geometry
-
     geometry = scene_geometry(scene)
     index_type = "<u2" if len(geometry.positions) < 65536 else "<u4"
     faces = geometry.material_of_face
@@ -192,10 +194,6 @@ def frame_data(scene_name: str) -> dict:
     scene at the report's comparison size (the renderer's defaults: Phong shading, Blinn
     lobe, no energy normalization).
     """
-    from ..render.frame import resolve_frame
-    from ..render.gl_renderer import MAX_LIGHTS, depth_range, world_to_clip
-    from .report_extras import COMPARISON_SIZE, SCENE_SIZES
-
     size = SCENE_SIZES.get(scene_name, COMPARISON_SIZE)
     frame = resolve_frame(scene_name, size, "phong", "half-vector")
     scene, camera, lights = frame.scene, frame.camera, frame.lights
@@ -329,8 +327,6 @@ def shader_parts() -> dict:
     """The page's shaders around the lobes; the page joins the strings: a frame's fragment
     shader is ``prefix + exact lobe + method's lobe + suffix``, the plot's
     ``prefix + method's lobe + suffix``."""
-    from ..render import gl_renderer as renderer
-
     reflection = renderer.REFLECTION_GLSL.replace("{blinn_call}", "explorer_lobe(t)").replace(
         "{phong_call}", "explorer_lobe(t)"
     )
@@ -374,8 +370,6 @@ def runtime_method_names() -> list[str]:
 
 def explorer_data(methods=None, scenes=("teapot", "spheres")) -> dict:
     """Everything the page embeds: methods, the exact lobe, scenes, shaders."""
-    from .. import __version__
-
     names = list(runtime_method_names() if methods is None else methods)
     return {
         "version": __version__,
@@ -422,15 +416,11 @@ def explorer_html(data: dict | None = None) -> str:
 
 def write_explorer(out_dir, data: dict | None = None):
     """Write ``explorer.html`` into ``out_dir`` (atomically) and return its path."""
-    from pathlib import Path
-
     return write_text(Path(out_dir) / "explorer.html", explorer_html(data))
 
 
 def explorer_section(context):
     """The report's section: writes ``explorer.html`` beside ``index.html`` and links it."""
-    from .report_parts import Section
-
     path = write_explorer(context.out_dir)
     context.advance("explorer")
     link = html.escape(path.name)

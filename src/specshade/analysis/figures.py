@@ -42,10 +42,11 @@ import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 from .._files import write_atomically  # noqa: E402
-from ..fitting import fit, fitted  # noqa: E402
+from ..fitting import fitted  # noqa: E402
 from ..lobes import method_names, prepare, specular  # noqa: E402
 from ..lobes.kuijk_blake1989 import kuijk_blake_constants  # noqa: E402
 from ..lobes.pow2_schlick import DEFAULT_TARGET_ERROR  # noqa: E402
+from ..selection.fit import fit  # noqa: E402
 from .inflection import inflection_ordinate  # noqa: E402
 from .metrics import measure  # noqa: E402
 

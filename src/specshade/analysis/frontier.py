@@ -21,11 +21,11 @@ from __future__ import annotations
 import numpy as np
 
 from ..defaults import EPICENTER
-from ..fitting.best import _measure
 from ..fitting.family_tables import FAMILY_TABLE_N, table_columns, tabulated
+from ..forms.families import check_criterion_option
 from ..lobes import specular
-from ..lobes._families import check_criterion_option
 from ..lobes.pow2_rational import DEGREES as RATIONAL_DEGREES
+from ..selection.best import _measure
 from .measure_cache import measure_all
 from .opcount import operation_counts
 

@@ -2,7 +2,7 @@ r"""Pictures at the lossless budget: each lobe the best formula for its own expo
 
 The budget is five multiplications, no division and no transcendental, under the absolute
 criterion, where every integer $n \le 1024$ has a formula within 0.12/255 of $t^n$. A
-picture drawn with :func:`specshade.fitting.best.best_choice`'s formula for each material's
+picture drawn with :func:`specshade.selection.best.best_choice`'s formula for each material's
 exponent is compared with the exact lobe's on 8-bit sRGB values: the share of pixels whose
 largest channel differs by more than one step (:func:`share_off`) should be 0.
 
@@ -17,8 +17,8 @@ import dataclasses
 
 import numpy as np
 
-from ..fitting.best import best_choice
 from ..render import load_scene, render
+from ..selection.best import best_choice
 
 __all__ = [
     "LOSSLESS_MULTIPLICATIONS",

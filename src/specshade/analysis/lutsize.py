@@ -40,7 +40,6 @@ import numpy as np
 from scipy import optimize
 
 from .._validation import validate_choice
-from ..fitting import fit
 from ..lobes.lut import (
     INTERPOLATIONS,
     MAX_SAMPLES,
@@ -50,6 +49,7 @@ from ..lobes.lut import (
     tabulated_row,
 )
 from ..lobes.pow2_schlick import DEFAULT_TARGET_ERROR
+from ..selection.fit import fit
 from .paper import EPICENTER, PAPER_BOUND_BYTES
 
 __all__ = [

@@ -24,7 +24,15 @@ from .._version import __version__
 __all__ = ["code_fingerprint", "measure_all"]
 
 # The packages and modules whose code decides what a fit or an error measurement gives.
-_FINGERPRINTED = ("lobes", "fitting", "_ops.py", "defaults.py", "analysis/opcount.py")
+_FINGERPRINTED = (
+    "forms",
+    "fitting",
+    "lobes",
+    "selection",
+    "_ops.py",
+    "defaults.py",
+    "analysis/opcount.py",
+)
 
 
 def code_fingerprint(function: Callable | None = None) -> str:
@@ -38,8 +46,8 @@ def code_fingerprint(function: Callable | None = None) -> str:
     Returns
     -------
     str
-        The SHA-256 of the version and of the bytes of every file of the lobes and fitting
-        packages (their shipped tables included), ``_ops.py``, ``defaults.py``,
+        The SHA-256 of the version and of the bytes of every file of the forms, fitting,
+        lobes and selection packages (the shipped tables included), ``_ops.py``, ``defaults.py``,
         ``analysis/opcount.py`` and the module of ``function``.
 
     Examples

@@ -52,8 +52,8 @@ import numpy as np
 
 from .. import compiled
 from ..analysis import operation_counts
-from ..fitting import fit
 from ..lobes import method_names, prepare, specular
+from ..selection.fit import fit
 from . import native
 
 DEFAULT_SIZE = 1 << 24

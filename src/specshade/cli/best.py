@@ -18,13 +18,13 @@ from .._json import dumps
 from ..codegen import shader_source
 from ..codegen.emit import language_for
 from ..defaults import EPICENTER
-from ..fitting.best import best
 from ..fitting.family_tables import (
     FAMILY_TABLE_N,
     family_table_path,
     generate_family_tables,
     write_family_tables,
 )
+from ..selection.best import best
 from .common import ArgumentError, check_writable_file, parse_epicenter, parse_exponent
 
 

@@ -10,9 +10,9 @@ from rich.table import Table
 from rich.text import Text
 
 from ..analysis.metrics import measure
-from ..fitting import fit
 from ..fitting.tables import generate_tables, table_path, write_tables
 from ..lobes import get_method, method_names
+from ..selection.fit import fit
 from .best import family_tables
 from .common import (
     ArgumentError,

@@ -55,8 +55,8 @@ from scipy import optimize
 
 from .._validation import validate_choice, validate_epicenter, validate_exponent
 from ..defaults import EPICENTER, MAX_SQUARINGS
-from ..lobes._families import CRITERIA
-from ..lobes._families import check_criterion_option as check_criterion
+from ..forms.families import CRITERIA
+from ..forms.families import check_criterion_option as check_criterion
 from .family_forms import (  # noqa: F401 - the bases and the measurement: this module's too
     _LIVE_LOBE,
     _NO_CUT,

@@ -2,7 +2,7 @@ r"""The lobe families as the fitter sees them: their bases and gradients, where 
 cut, the lobe on a grid, and how its error is measured under each criterion.
 
 :mod:`specshade.fitting.families` fits them; the formulas that every backend runs are in
-:mod:`specshade.lobes._families`.
+:mod:`specshade.forms.families`.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from scipy import optimize
 
 from .._validation import validate_exponent
 from ..defaults import EPICENTER
-from ..lobes._families import check_criterion_option as check_criterion
+from ..forms.families import check_criterion_option as check_criterion
 
 _LIVE_LOBE = 1e-7
 _NO_CUT = 2.0  # a cut past x = 1: the base is kept on all of [0, 1]

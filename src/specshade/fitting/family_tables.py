@@ -31,8 +31,18 @@ from functools import lru_cache
 from importlib import resources
 from pathlib import Path
 
+import numpy as np
+
 from .._files import write_json
-from ..lobes._base import frozen_value
+from .._validation import clamp_cosine
+from ..forms.base import frozen_value
+from ..forms.families import (
+    pow2_poly_form,
+    pow2_rational_form,
+    spherical_gaussian_form,
+    validate_epicenter,
+)
+from ..forms.primitives import interpolated_row, squaring_floor
 from .families import (
     CRITERIA,
     SCALE_EPICENTER,
@@ -243,9 +253,7 @@ def is_tabulated(family: str, degrees: tuple, squarings: int, criterion: str) ->
 def runtime_table(family: str, degrees: tuple, squarings: int, criterion: str):
     """The column as a read-only float32 array of shape ``(1024, columns)``, row ``r`` the
     constants of $n = r + 1$: the coefficients (lowest degree first) and, for the cut
-    families, the cut; what :func:`specshade.lobes._forms.interpolated_row` reads."""
-    import numpy as np
-
+    families, the cut; what :func:`specshade.forms.primitives.interpolated_row` reads."""
     if not is_tabulated(family, degrees, squarings, criterion):
         raise ValueError(f"no shipped column {column_key(family, degrees, squarings, criterion)}")
     column = _shipped()["columns"][column_key(family, tuple(degrees), squarings, criterion)]
@@ -291,10 +299,6 @@ class RuntimeTableError:
 
 
 def _lobe_errors(formula, arguments, exponents, criterion: str):
-    import numpy as np
-
-    from .._validation import clamp_cosine
-
     errors = np.empty(len(exponents))
     with np.errstate(all="ignore"):
         for index, n in enumerate(exponents):
@@ -315,10 +319,8 @@ def runtime_table_error(
     family: str, degrees: tuple, squarings: int, criterion: str
 ) -> RuntimeTableError:
     """Measure the run-time form that reads this shipped column
-    (:func:`specshade.lobes._families.column_runtime`) over n = 1..1024 and n = k + f; see
+    (:func:`specshade.forms.families.column_runtime`) over n = 1..1024 and n = k + f; see
     :class:`RuntimeTableError`. About a second."""
-    import numpy as np
-
     formula, arguments = column_runtime(family, degrees, squarings, criterion)
     fitted = np.asarray(
         _shipped()["columns"][column_key(family, degrees, squarings, criterion)]["error"]
@@ -351,9 +353,6 @@ def column_runtime(family: str, degrees: tuple, squarings: int, criterion: str):
     :func:`specshade.fitting.family_tables.runtime_table`) with ``n`` a run-time value:
     ``arguments(n)`` reads the table's row at ``n`` (rows of floor(n) and floor(n) + 1
     blended linearly) and returns what the fixed-``n`` formula takes."""
-    from ..lobes._families import pow2_poly_form, pow2_rational_form, spherical_gaussian_form
-    from ..lobes._forms import interpolated_row, squaring_floor
-
     table = runtime_table(family, tuple(degrees), squarings, criterion)
     if family == "spherical-gaussian":
         return spherical_gaussian_form, lambda n: (interpolated_row(table, n)[0],)
@@ -389,8 +388,6 @@ def tabulated_runtime_columns(family: str) -> list[tuple]:
 
 def check_runtime_epicenter(family: str, criterion: str, epicenter) -> None:
     """The shipped relative fits are for epicenter 0.6; anything else is refused."""
-    from ..lobes._families import validate_epicenter
-
     epicenter = validate_epicenter(epicenter)
     if criterion == "relative" and epicenter != SCALE_EPICENTER:
         raise ValueError(

@@ -22,7 +22,8 @@ import numpy as np
 from scipy import optimize
 
 from ..defaults import EPICENTER
-from ..lobes._base import Prepared
+from ..forms.base import Prepared
+from .family_forms import measure_lobe
 
 GRID_POINTS = 2049
 
@@ -151,7 +152,6 @@ def max_absolute_error(prepared: Prepared, n: float) -> float:
     >>> round(max_absolute_error(prepare("schlick", 2), 2), 4)
     0.0902
     """
-    from .family_forms import measure_lobe
 
     def lobe(t):
         with np.errstate(all="ignore"):

@@ -39,6 +39,9 @@ import numpy as np
 from numpy.polynomial import chebyshev as cheb
 
 from ..defaults import TABLE_N
+from ..forms.primitives import fitted_form, horner
+from .minimax import error_extrema
+from .tables import fitted
 
 PARAMETER_FIT_DEGREE = 3
 TABLE_EXPONENTS = np.asarray(TABLE_N, dtype=np.float64)
@@ -87,8 +90,6 @@ class ParameterFit:
 def runtime_parameter(fit: ParameterFit, n):
     r"""The fitted parameter at a run-time ``n``: $n\,p(1/n)$ by Horner, written with the
     operations of a formula, so that it runs on numpy arrays and on a traced ``n``."""
-    from ..lobes._forms import horner
-
     return n * horner(1.0 / n, fit.coefficients)
 
 
@@ -106,8 +107,6 @@ def parameter_notes(fit: ParameterFit, symbol: str) -> tuple:
 
 
 def _tabulated(method: str, squarings: int | None, n_values) -> np.ndarray:
-    from .tables import fitted
-
     return np.array([fitted(method, float(n), squarings)[0] for n in n_values])
 
 
@@ -118,10 +117,6 @@ def _first_order(method: str, squarings: int | None, n) -> np.ndarray:
 
 def _lobe_errors(method: str, squarings: int | None, n_values, parameters):
     """``(errors, minimax_errors)`` of the lobe on the epicenter at each ``n``."""
-    from ..lobes._forms import fitted_form
-    from .minimax import error_extrema
-    from .tables import fitted
-
     errors, best = [], []
     for n, p in zip(n_values, parameters, strict=True):
         prepared = fitted_form(method, float(p), squarings)

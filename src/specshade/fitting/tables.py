@@ -16,8 +16,8 @@ from pathlib import Path
 
 from .._files import write_json
 from ..defaults import EPICENTER, TABLE_MAX_SQUARINGS, TABLE_N
-from ..lobes._base import frozen_value, thawed_value
-from ..lobes._forms import fitted_form
+from ..forms.base import frozen_value, thawed_value
+from ..forms.primitives import fitted_form
 from .minimax import solve_minimax
 
 TABLE_SQUARINGS = tuple(range(TABLE_MAX_SQUARINGS + 1))

@@ -55,7 +55,7 @@ The angle
 GLSL gives ``acos`` no precision requirement, and Mesa's errs by up to $1.6\cdot10^{-4}$
 rad (measured on llvmpipe), which moves the Taylor lobe by up to $5\cdot10^{-4}$ at
 $n = 64$. By default (``arccos="polynomial"``) each $\arccos$ of the clamped cosine is
-replaced in the graph by :func:`specshade.lobes._forms.arccos_cephes`, Cephes'
+replaced in the graph by :func:`specshade.forms.primitives.arccos_cephes`, Cephes'
 single-precision polynomial: about 2 ulps on any driver whose ``sqrt`` and arithmetic are
 accurate. ``arccos="builtin"`` keeps ``acos``, the numpy path's operation.
 
@@ -92,10 +92,10 @@ from ..codegen.evaluate import evaluate
 from ..codegen.graphs import method_graph
 from ..codegen.rewrite import rewrite
 from ..codegen.trace import Graph, Node, trace
-from ..fitting import fit as measure
+from ..forms.primitives import arccos_cephes
 from ..lobes import Prepared, canonical_name, get_method
-from ..lobes._forms import arccos_cephes
 from ..lobes.pow2_schlick import RUNTIME_SQUARINGS
+from ..selection.fit import fit as measure
 
 __all__ = [
     "ARCCOS_MODES",
@@ -206,7 +206,7 @@ def _is_one_minus_x(graph: Graph, node: Node) -> bool:
 
 def polynomial_arccos(graph: Graph) -> Graph:
     """``graph`` with each $\\arccos$ of the clamped cosine computed by
-    :func:`~specshade.lobes._forms.arccos_cephes` (from the graph's own $1 - x$ where it
+    :func:`~specshade.forms.primitives.arccos_cephes` (from the graph's own $1 - x$ where it
     has one)."""
 
     def rule(node, operands, inputs):

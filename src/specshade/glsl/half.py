@@ -59,7 +59,7 @@ import numpy as np
 
 from ..codegen.evaluate import evaluate
 from ..defaults import EPICENTER
-from ..fitting import fit
+from ..selection.fit import fit
 from .export import cross_form, glsl_graph
 
 __all__ = [

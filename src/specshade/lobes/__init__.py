@@ -20,7 +20,9 @@ from functools import lru_cache
 
 import numpy as np
 
+from .. import compiled
 from .._validation import as_cosine_array, clamp_cosine, short_repr, validate_exponent
+from ..forms.base import LobeMethod, Prepared, RuntimeForm
 from . import (
     chebyshev,
     exact,
@@ -37,7 +39,6 @@ from . import (
     spherical_gaussian,
     taylor,
 )
-from ._base import LobeMethod, Prepared, RuntimeForm
 
 __all__ = [
     "BACKENDS",
@@ -308,16 +309,12 @@ def specular(t, n, method: str = "pow2-schlick", *, backend: str = "auto", out=N
     if out is not None:
         _check_out(out, array, out_dtype)
     if backend == "auto":
-        from .. import compiled
-
         backend = (
             "numba"
             if array.size >= AUTO_NUMBA_MIN_SIZE and compiled.numba_available()
             else "numpy"
         )
     if backend == "numba":
-        from .. import compiled
-
         if out is not None and out.dtype == array.dtype:
             return compiled.evaluate(prepared, array, out)
         result = compiled.evaluate(prepared, array)

@@ -28,8 +28,8 @@ from numpy.polynomial import chebyshev as cheb
 
 from .._ops import where_less
 from ..defaults import N_RANGE
-from ._base import LobeMethod, Prepared, RuntimeForm
-from ._forms import check_integer_option, check_positive_float, clip_unit, horner
+from ..forms.base import LobeMethod, Prepared, RuntimeForm
+from ..forms.primitives import check_integer_option, check_positive_float, clip_unit, horner
 
 MAX_DEGREE = 16
 

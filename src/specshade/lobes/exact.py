@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._base import LobeMethod
-from ._forms import forms_of_n
+from ..forms.base import LobeMethod
+from ..forms.primitives import forms_of_n
 
 
 def exact_formula(t, n):

@@ -36,7 +36,7 @@ import numpy as np
 
 from .._ops import where_less
 from .._validation import validate_choice
-from ._base import LobeMethod, Prepared, RuntimeForm
+from ..forms.base import LobeMethod, Prepared, RuntimeForm
 
 CONSTANTS = ("corrected", "printed")
 

@@ -26,8 +26,8 @@ import numpy as np
 
 from .._ops import gather
 from .._validation import validate_choice
-from ._base import LobeMethod, Prepared, RuntimeForm
-from ._forms import check_integer_option
+from ..forms.base import LobeMethod, Prepared, RuntimeForm
+from ..forms.primitives import check_integer_option
 
 N_LOW = 1.0
 N_HIGH = 256.0

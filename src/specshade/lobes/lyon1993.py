@@ -21,8 +21,8 @@ Apple Technical Report #43, 1993.
 from __future__ import annotations
 
 from ..defaults import MAX_SQUARINGS
-from ._base import LobeMethod, Prepared, RuntimeForm
-from ._forms import check_integer_option, pow2_linear_form, squaring_floor
+from ..forms.base import LobeMethod, Prepared, RuntimeForm
+from ..forms.primitives import check_integer_option, pow2_linear_form, squaring_floor
 
 
 def lyon_arguments(n, squarings: int):

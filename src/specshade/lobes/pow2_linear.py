@@ -18,7 +18,7 @@ Lyon (1993), Apple Technical Report #43; the fitted slope is specshade's own.
 
 from __future__ import annotations
 
-from ._base import LobeMethod
+from ..forms.base import LobeMethod
 from .pow2_schlick import POW2_OPTIONS, pow2_forms
 
 _prepare, _runtime = pow2_forms("pow2-linear")

@@ -54,13 +54,21 @@ degree 1; the polynomial base and its minimax fit are specshade's own.
 from __future__ import annotations
 
 from ..defaults import EPICENTER, MAX_SQUARINGS
-from ._base import LobeMethod, Prepared, RuntimeForm
-from ._families import (
+from ..fitting.family_tables import (
+    check_runtime_epicenter,
+    column_notes,
+    column_runtime,
+    fitted_family,
+    tabulated_runtime_columns,
+)
+from ..forms.base import LobeMethod, Prepared, RuntimeForm
+from ..forms.families import (
+    check_criterion_option,
     check_family_options,
     high_first,
     pow2_poly_form,
 )
-from ._forms import check_integer_option, squaring_floor
+from ..forms.primitives import check_integer_option, squaring_floor
 
 MAX_DEGREE = 4
 
@@ -83,12 +91,8 @@ def _prepare(
     criterion: str = "relative",
     epicenter: float = EPICENTER,
 ) -> Prepared:
-    from ..fitting.family_tables import fitted_family
-
     degree = check_integer_option("degree", degree, 1, MAX_DEGREE)
     if squarings is None:
-        from ._families import check_criterion_option
-
         squarings = default_squarings(degree, check_criterion_option(criterion))
     criterion, epicenter, squarings = check_family_options(
         criterion, epicenter, squarings, 0, MAX_SQUARINGS
@@ -114,17 +118,8 @@ def _runtime(
     criterion: str = "relative",
     epicenter: float = EPICENTER,
 ) -> RuntimeForm:
-    from ..fitting.family_tables import (
-        check_runtime_epicenter,
-        column_notes,
-        column_runtime,
-        tabulated_runtime_columns,
-    )
-
     degree = check_integer_option("degree", degree, 1, MAX_DEGREE)
     if squarings is None:
-        from ._families import check_criterion_option
-
         squarings = default_squarings(degree, check_criterion_option(criterion))
     criterion, _, squarings = check_family_options(
         criterion, EPICENTER, squarings, 0, MAX_SQUARINGS

@@ -43,9 +43,16 @@ Schlick (1994); the source paper's formula (4), reconstructed, which it generali
 from __future__ import annotations
 
 from ..defaults import EPICENTER, MAX_SQUARINGS
-from ._base import LobeMethod, Prepared, RuntimeForm
-from ._families import check_family_options, high_first, pow2_rational_form
-from ._forms import check_integer_option, squaring_floor
+from ..fitting.family_tables import (
+    check_runtime_epicenter,
+    column_notes,
+    column_runtime,
+    fitted_family,
+    tabulated_runtime_columns,
+)
+from ..forms.base import LobeMethod, Prepared, RuntimeForm
+from ..forms.families import check_family_options, high_first, pow2_rational_form
+from ..forms.primitives import check_integer_option, squaring_floor
 
 DEGREES = ((1, 1), (2, 1), (1, 2))
 
@@ -75,8 +82,6 @@ def _prepare(
     criterion: str = "relative",
     epicenter: float = EPICENTER,
 ) -> Prepared:
-    from ..fitting.family_tables import fitted_family
-
     p, q, squarings, criterion, epicenter = _check_options(
         numerator_degree, denominator_degree, squarings, criterion, epicenter
     )
@@ -110,13 +115,6 @@ def _runtime(
     criterion: str = "relative",
     epicenter: float = EPICENTER,
 ) -> RuntimeForm:
-    from ..fitting.family_tables import (
-        check_runtime_epicenter,
-        column_notes,
-        column_runtime,
-        tabulated_runtime_columns,
-    )
-
     p, q, squarings, criterion, _ = _check_options(
         numerator_degree, denominator_degree, squarings, criterion, EPICENTER
     )

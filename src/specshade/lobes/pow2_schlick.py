@@ -34,8 +34,10 @@ from __future__ import annotations
 
 from .._validation import validate_epicenter
 from ..defaults import EPICENTER, MAX_SQUARINGS, TABLE_MAX_SQUARINGS
-from ._base import LobeMethod, Prepared, RuntimeForm
-from ._forms import (
+from ..fitting.runtime import parameter_fit, parameter_notes, runtime_parameter
+from ..fitting.tables import choose_squarings, fitted_parameter
+from ..forms.base import LobeMethod, Prepared, RuntimeForm
+from ..forms.primitives import (
     FITTED_FORMS,
     check_integer_option,
     check_lobe_parameter,
@@ -57,8 +59,6 @@ RUNTIME_MAX_SQUARINGS = TABLE_MAX_SQUARINGS
 
 def prepare_pow2(name, n, k, squarings, target_error, max_squarings, epicenter):
     """Shared set-up of ``pow2-schlick`` and ``pow2-linear``: pick ``j``, then fit ``k``."""
-    from ..fitting.tables import choose_squarings, fitted_parameter
-
     epicenter = validate_epicenter(epicenter)
     max_squarings = check_integer_option("max_squarings", max_squarings, 0, MAX_SQUARINGS)
     target_error = check_positive_float("target_error", target_error, 0.0, 1.0)
@@ -86,8 +86,6 @@ POW2_OPTIONS = {
 def runtime_pow2(name, squarings, k, target_error, max_squarings, epicenter):
     """Shared run-time-``n`` form of ``pow2-schlick`` and ``pow2-linear``: ``j`` fixed by
     ``squarings``, ``k`` a function of ``n`` fitted to the tables."""
-    from ..fitting.runtime import parameter_fit, parameter_notes, runtime_parameter
-
     check_runtime_fit(name, "k", k, epicenter)
     for option, value, default in (
         ("target_error", target_error, DEFAULT_TARGET_ERROR),

@@ -30,8 +30,8 @@ import math
 import numpy as np
 
 from .._ops import literal, where_less
-from ._base import LobeMethod, Prepared, RuntimeForm
-from ._forms import check_integer_option, square_repeatedly, squaring_floor
+from ..forms.base import LobeMethod, Prepared, RuntimeForm
+from ..forms.primitives import check_integer_option, square_repeatedly, squaring_floor
 
 HALF_PI = 0.5 * math.pi
 MAX_K = 1024
@@ -50,7 +50,8 @@ def power_angle_k(n: float) -> int:
 
 def power_angle_formula(t, scale, squarings, floor):
     r"""$\max(0, \cos(\min(\pi/2, s\arccos t)))^{2^j}$ with $s = \sqrt{n/k}$, $k = 2^j$;
-    the clamp at 0 is a flush under ``floor`` (see :func:`~._forms.squaring_floor`)."""
+    the clamp at 0 is a flush under ``floor``
+    (see :func:`~specshade.forms.primitives.squaring_floor`)."""
     angle = np.minimum(scale * np.arccos(t), literal(HALF_PI, t))
     c = np.cos(angle)
     return square_repeatedly(where_less(c, floor, literal(0.0, t), c), squarings)

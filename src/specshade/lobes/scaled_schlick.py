@@ -24,8 +24,10 @@ from __future__ import annotations
 
 from .._validation import validate_epicenter
 from ..defaults import EPICENTER
-from ._base import LobeMethod, Prepared, RuntimeForm
-from ._forms import (
+from ..fitting.runtime import parameter_fit, parameter_notes, runtime_parameter
+from ..fitting.tables import fitted_parameter
+from ..forms.base import LobeMethod, Prepared, RuntimeForm
+from ..forms.primitives import (
     check_lobe_parameter,
     fitted_form,
     scaled_schlick_arguments,
@@ -36,8 +38,6 @@ from ._forms import (
 def _prepare(n: float, a: float | None = None, epicenter: float = EPICENTER) -> Prepared:
     epicenter = validate_epicenter(epicenter)
     if a is None:
-        from ..fitting.tables import fitted_parameter
-
         a = fitted_parameter("scaled-schlick", n, None, epicenter)
     return fitted_form("scaled-schlick", check_lobe_parameter("a", a), None)
 
@@ -61,8 +61,6 @@ RUNTIME_EPICENTER = EPICENTER
 
 
 def _runtime(a: float | None = None, epicenter: float = EPICENTER) -> RuntimeForm:
-    from ..fitting.runtime import parameter_fit, parameter_notes, runtime_parameter
-
     check_runtime_fit("scaled-schlick", "a", a, epicenter)
     fit = parameter_fit("scaled-schlick", None)
     return RuntimeForm(

@@ -12,8 +12,8 @@ pp. 385-387, 1994.
 
 from __future__ import annotations
 
-from ._base import LobeMethod
-from ._forms import forms_of_n, schlick_quotient
+from ..forms.base import LobeMethod
+from ..forms.primitives import forms_of_n, schlick_quotient
 
 
 def schlick_arguments(n):

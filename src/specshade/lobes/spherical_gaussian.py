@@ -36,12 +36,18 @@ B. Karis, "Physically Based Shading on Mobile", Unreal Engine blog, 2014.
 from __future__ import annotations
 
 from ..defaults import EPICENTER
-from ._base import LobeMethod, Prepared, RuntimeForm
-from ._families import (
+from ..fitting.family_tables import (
+    check_runtime_epicenter,
+    column_notes,
+    column_runtime,
+    fitted_family,
+)
+from ..forms.base import LobeMethod, Prepared, RuntimeForm
+from ..forms.families import (
     check_family_options,
     spherical_gaussian_form,
 )
-from ._forms import check_real_option
+from ..forms.primitives import check_real_option
 
 RATE_RANGE = (1e-6, 1e6)
 
@@ -52,8 +58,6 @@ def _prepare(
     criterion: str = "relative",
     epicenter: float = EPICENTER,
 ) -> Prepared:
-    from ..fitting.family_tables import fitted_family
-
     criterion, epicenter, _ = check_family_options(criterion, epicenter, 0, 0, 0)
     if rate is None:
         fit = fitted_family("spherical-gaussian", n, (), 0, criterion, epicenter)
@@ -69,12 +73,6 @@ def _prepare(
 def _runtime(
     rate: float | None = None, criterion: str = "relative", epicenter: float = EPICENTER
 ) -> RuntimeForm:
-    from ..fitting.family_tables import (
-        check_runtime_epicenter,
-        column_notes,
-        column_runtime,
-    )
-
     criterion, _, _ = check_family_options(criterion, EPICENTER, 0, 0, 0)
     if rate is not None:
         raise ValueError(

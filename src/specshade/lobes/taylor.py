@@ -25,8 +25,8 @@ from math import factorial
 
 import numpy as np
 
-from ._base import LobeMethod, Prepared, RuntimeForm
-from ._forms import check_integer_option, clip_unit, horner
+from ..forms.base import LobeMethod, Prepared, RuntimeForm
+from ..forms.primitives import check_integer_option, clip_unit, horner
 
 MAX_TERMS = 12
 

@@ -4,7 +4,7 @@ Both renderers take ``method`` as a method name (with its ``**options``, the sam
 material) or as a *lobe choice*: a callable that maps an exponent $n$ to a method name, or
 to a pair ``(method, options)``. A scene whose materials carry their own exponents (the
 ``spheres`` row) can so give each material the formula that suits its own $n$, for instance
-the most accurate one within a budget (:func:`specshade.fitting.best.best_choice`):
+the most accurate one within a budget (:func:`specshade.selection.best.best_choice`):
 
 >>> from specshade.render.lobe_choice import lobes_per_exponent
 >>> choose = lambda n: "exact" if n < 8 else ("pow2-poly", {"degree": 4})

@@ -87,7 +87,7 @@ def render(
         A lobe method of :func:`specshade.method_names` (any spelling it accepts), or a lobe
         choice: a callable that gives each material's exponent its own method name or
         ``(method, options)`` pair (:mod:`specshade.render.lobe_choice`; e.g.
-        :func:`specshade.fitting.best.best_choice`), with no ``**options`` beside it.
+        :func:`specshade.selection.best.best_choice`), with no ``**options`` beside it.
     n
         The exponent of every material that has none of its own (see the exponents note of
         :mod:`specshade.render.scene`); ``None`` to require materials' own.

@@ -23,12 +23,18 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from functools import cache
 
+import numpy as np
+
 from .._validation import short_repr, validate_epicenter, validate_exponent
+from ..analysis.opcount import operation_counts
+from ..codegen import fuse_multiply_add, trace_method
 from ..defaults import EPICENTER
-from ..lobes._families import check_criterion_option
+from ..fitting.families import measure_lobe
+from ..fitting.minimax import max_absolute_error
+from ..forms.base import thawed_value
+from ..forms.families import check_criterion_option
+from ..lobes import get_method, prepare
 from ..lobes.pow2_rational import DEGREES as RATIONAL_DEGREES
-from .families import measure_lobe
-from .minimax import max_absolute_error
 
 __all__ = ["BestResult", "best", "best_choice", "candidates"]
 
@@ -184,16 +190,10 @@ def candidates(
 
 def fused_multiply_adds(method: str, n, **options) -> int:
     """How many ``a * b + c`` of the formula fuse into one fma (its traced graph, fused)."""
-    from ..codegen import fuse_multiply_add, trace_method
-
     return fuse_multiply_add(trace_method(method, n, **options)).count("fma")
 
 
 def _measure(method: str, n: float, options: dict, epicenter: float) -> tuple[float, float]:
-    import numpy as np
-
-    from ..lobes import prepare
-
     prepared = prepare(method, n, **options)
 
     def lobe(t):
@@ -248,9 +248,6 @@ def best(
     >>> r.max_relative_error < 5e-6
     True
     """
-    from ..analysis.opcount import operation_counts
-    from ..lobes import get_method
-
     n = validate_exponent(n)
     m = _check_budget("max_multiplications", max_multiplications)
     d = _check_budget("max_divisions", max_divisions)
@@ -280,7 +277,6 @@ def best(
         )
     scored.sort(key=lambda item: item[:3])
     error, _, _, method, options, counts, relative, absolute = scored[0]
-    from ..lobes import prepare
 
     prepared = prepare(method, n, **options)
     counts = dict(counts, fmas=fused_multiply_adds(method, n, **options))
@@ -288,7 +284,6 @@ def best(
         {"method": item[3], "options": dict(item[4]), "error": item[0], "multiplications": item[1]}
         for item in scored
     ]
-    from ..lobes._base import thawed_value
 
     return BestResult(
         method,

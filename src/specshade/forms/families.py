@@ -12,7 +12,7 @@ import numpy as np
 
 from .._ops import jitable, literal, where_less
 from .._validation import validate_choice, validate_epicenter
-from ._forms import check_integer_option, horner, square_repeatedly
+from .primitives import check_integer_option, horner, square_repeatedly
 
 CRITERIA = ("relative", "absolute")
 

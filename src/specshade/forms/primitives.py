@@ -11,7 +11,7 @@ import numpy as np
 
 from .._ops import gather, jitable, literal, where_less
 from .._validation import real_as_float, short_repr
-from ._base import Prepared, RuntimeForm
+from .base import Prepared, RuntimeForm
 
 
 @jitable
