@@ -21,7 +21,7 @@ CRITERIA = ("relative", "absolute")
 def pow2_poly_form(t, coefficients, cut, squarings, floor):
     r"""$b(x)^{2^j}$, $b = 1 + c_1 x + \dots + c_d x^d$ by Horner (``coefficients`` from the
     highest degree down, ending with the constant 1), 0 from ``cut`` on and flushed to 0
-    under ``floor`` (see ``squaring_floor`` in ``_forms``)."""
+    under ``floor`` (see ``squaring_floor`` in ``forms.primitives``)."""
     zero = literal(0.0, t)
     x = literal(1.0, t) - t
     base = where_less(x, cut, horner(x, coefficients), zero)

@@ -26,12 +26,12 @@ and 0.11/255 (absolute, $d = 3$, $j = 2$).
 With a run-time $n$ (``uniform=True`` in the shader exports) the coefficients and the cut are
 the shipped fits, a float32 table of 1024 rows (one per integer $n$) read at $n$ with the
 rows of $\lfloor n \rfloor$ and $\lfloor n \rfloor + 1$ blended linearly
-(``interpolated_row`` in ``_forms``), and the formula is this one. Only the shipped columns
-are accepted (degree 3 or 4 at the relative or absolute budgets above, and the plain quartic;
-epicenter 0.6); other options are refused. At integer $n$ the lobe is the fixed-$n$ one;
-between integers it is not a minimax fit, and its error, measured over $n = k + 1/4, 1/2,
-3/4$, is in the shader's comment: largest between $n = 1$ and $2$, where neighbouring fits
-differ most, and close to the fixed-$n$ error from $n = 16$ on.
+(``interpolated_row`` in ``forms.primitives``), and the formula is this one. Only the
+shipped columns are accepted (degree 3 or 4 at the relative or absolute budgets above, and
+the plain quartic; epicenter 0.6); other options are refused. At integer $n$ the lobe is
+the fixed-$n$ one; between integers it is not a minimax fit, and its error, measured over
+$n = k + 1/4, 1/2, 3/4$, is in the shader's comment: largest between $n = 1$ and $2$, where
+neighbouring fits differ most, and close to the fixed-$n$ error from $n = 16$ on.
 
 Warnings
 --------

@@ -17,9 +17,9 @@ second) and cached.
 With a run-time $n$ (``uniform=True`` in the shader exports) $p_1$, $q_1$ and the cut are the
 shipped fits, a float32 table of 1024 rows of three, read at $n$ with the rows of
 $\lfloor n \rfloor$ and $\lfloor n \rfloor + 1$ blended linearly (``interpolated_row`` in
-``_forms``), into this formula: the fixed-$n$ lobe at integer $n$. Only the shipped columns
-are accepted (degrees (1, 1), four squarings, either criterion; epicenter 0.6). Between
-integers, measured over $n = k + 1/4, 1/2, 3/4$: relative, at most 0.061 % (at
+``forms.primitives``), into this formula: the fixed-$n$ lobe at integer $n$. Only the
+shipped columns are accepted (degrees (1, 1), four squarings, either criterion; epicenter
+0.6). Between integers, measured over $n = k + 1/4, 1/2, 3/4$: relative, at most 0.061 % (at
 $n = 1.25$, 0.019 % above the larger fixed-$n$ error of $k$ and $k + 1$) and 0.00022 %
 above it from $n = 16$ on; absolute, at most 5.4/255 (at $n = 1.25$) and 0.0004/255 above
 the neighbouring fits. The shader's comment gives these figures as measured; the lobe

@@ -8,15 +8,16 @@ $t^{n/2^j}$, which is flatter and so better matched, and $j$ squarings raise it.
 $2^j = n$ and $k = 1$ it is exact. Cost: one multiplication, two additions and one division
 for the quotient, then $j$ multiplications; for $j = 5$ ($a = 2^j = 32$) that is the
 paper's "six multiplications in the worst case". One comparison flushes bases so small that
-their power would be below $2^{-126}$ to 0 (see ``squaring_floor`` in ``_forms``): it keeps
-float32 squarings out of the subnormal range, which is very slow on CPUs.
+their power would be below $2^{-126}$ to 0 (see ``squaring_floor`` in
+``forms.primitives``): it keeps float32 squarings out of the subnormal range, which is very
+slow on CPUs.
 
 Policy for $j$ when ``squarings`` is not given: the smallest $j \le$ ``max_squarings``
 (default 5) whose fitted error is at most ``target_error`` (default 1/255, one step of an
 8-bit display at full intensity); where none reaches it, the $j$ with the smallest error.
 
 A given ``k`` (with ``squarings``) must lie in [1e-6, 1e30], where float32 keeps the quotient
-free of 0/0 and inf * 0 (see ``check_lobe_parameter`` in ``_forms``); ``epicenter`` in
+free of 0/0 and inf * 0 (see ``check_lobe_parameter`` in ``forms.primitives``); ``epicenter`` in
 [1e-10, 1).
 
 Notes

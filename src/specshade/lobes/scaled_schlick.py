@@ -6,7 +6,7 @@ with $a = a^*(n)$ the minimax fit of the relative error on the highlight's epice
 ($t^n \ge 0.6$). For $a = n$ it is Schlick's formula; the fit gives $a^*/n$ between about
 1 and 1.25. One multiplication, two additions, one division. A given ``a`` must lie in
 [1e-6, 1e30], where float32 keeps the quotient free of 0/0 and inf * 0 (see
-``check_lobe_parameter`` in ``_forms``); ``epicenter`` in [1e-10, 1).
+``check_lobe_parameter`` in ``forms.primitives``); ``epicenter`` in [1e-10, 1).
 
 Notes
 -----
