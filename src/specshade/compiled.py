@@ -23,7 +23,8 @@ import threading
 
 import numpy as np
 
-from .lobes._base import Prepared
+from ._ops import _register_numba_overloads
+from .forms.base import Prepared
 
 _KERNELS: dict = {}
 _SCALARS: dict = {}
@@ -74,8 +75,6 @@ def numba_available() -> bool:
     if not _STATE["checked"]:
         try:
             import numba  # noqa: F401
-
-            from ._ops import _register_numba_overloads
 
             _register_numba_overloads()
             _STATE["available"] = True

@@ -2,7 +2,7 @@ r"""Pictures at the lossless budget: each lobe the best formula for its own expo
 
 The budget is five multiplications, no division and no transcendental, under the absolute
 criterion, where every integer $n \le 1024$ has a formula within 0.12/255 of $t^n$. A
-picture drawn with :func:`specshade.fitting.best.best_choice`'s formula for each material's
+picture drawn with :func:`specshade.selection.best.best_choice`'s formula for each material's
 exponent is compared with the exact lobe's on 8-bit sRGB values: the share of pixels whose
 largest channel differs by more than one step (:func:`share_off`) should be 0.
 
@@ -16,6 +16,9 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+
+from ..render import load_scene, render
+from ..selection.best import best_choice
 
 __all__ = [
     "LOSSLESS_MULTIPLICATIONS",
@@ -63,8 +66,6 @@ def share_off(image: np.ndarray, reference: np.ndarray, mask: np.ndarray | None 
 def mesh_masks(scene, size, camera, lights) -> list[np.ndarray]:
     """For each mesh of ``scene``, the pixels it covers when drawn alone (same camera and
     lights, exact lobe): ``(H, W)`` booleans, one per mesh."""
-    from ..render import render
-
     masks = []
     background = np.asarray(scene.background, dtype=np.float32)
     for mesh in scene.meshes:
@@ -103,9 +104,6 @@ def lossless_comparison(scene_name: str, size, method=None, n: float = 64.0, **o
         ``lobes`` and ``exponents`` (per material), and ``mesh_shares`` (per mesh) where the
         scene has more than one mesh.
     """
-    from ..fitting.best import best_choice
-    from ..render import load_scene, render
-
     scene = load_scene(scene_name)
     camera = scene.framed_camera(size[0] / size[1])
     lights = scene.scene_lights(camera)

@@ -49,6 +49,7 @@ from ..lobes.lut import (
     tabulated_row,
 )
 from ..lobes.pow2_schlick import DEFAULT_TARGET_ERROR
+from ..selection.fit import fit
 from .paper import EPICENTER, PAPER_BOUND_BYTES
 
 __all__ = [
@@ -242,8 +243,6 @@ def required_samples(
     }
     measured = float("nan")
     if verify_with_fit:
-        from ..fitting import fit
-
         measured = fit(
             "lut", worst_n, epicenter=epicenter, samples=samples, interpolation=interpolation
         ).max_relative_error

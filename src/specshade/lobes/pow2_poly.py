@@ -26,12 +26,12 @@ and 0.11/255 (absolute, $d = 3$, $j = 2$).
 With a run-time $n$ (``uniform=True`` in the shader exports) the coefficients and the cut are
 the shipped fits, a float32 table of 1024 rows (one per integer $n$) read at $n$ with the
 rows of $\lfloor n \rfloor$ and $\lfloor n \rfloor + 1$ blended linearly
-(``interpolated_row`` in ``_forms``), and the formula is this one. Only the shipped columns
-are accepted (degree 3 or 4 at the relative or absolute budgets above, and the plain quartic;
-epicenter 0.6); other options are refused. At integer $n$ the lobe is the fixed-$n$ one;
-between integers it is not a minimax fit, and its error, measured over $n = k + 1/4, 1/2,
-3/4$, is in the shader's comment: largest between $n = 1$ and $2$, where neighbouring fits
-differ most, and close to the fixed-$n$ error from $n = 16$ on.
+(``interpolated_row`` in ``forms.primitives``), and the formula is this one. Only the
+shipped columns are accepted (degree 3 or 4 at the relative or absolute budgets above, and
+the plain quartic; epicenter 0.6); other options are refused. At integer $n$ the lobe is
+the fixed-$n$ one; between integers it is not a minimax fit, and its error, measured over
+$n = k + 1/4, 1/2, 3/4$, is in the shader's comment: largest between $n = 1$ and $2$, where
+neighbouring fits differ most, and close to the fixed-$n$ error from $n = 16$ on.
 
 Warnings
 --------
@@ -54,13 +54,21 @@ degree 1; the polynomial base and its minimax fit are specshade's own.
 from __future__ import annotations
 
 from ..defaults import EPICENTER, MAX_SQUARINGS
-from ._base import LobeMethod, Prepared, RuntimeForm
-from ._families import (
+from ..fitting.family_tables import (
+    check_runtime_epicenter,
+    column_notes,
+    column_runtime,
+    fitted_family,
+    tabulated_runtime_columns,
+)
+from ..forms.base import LobeMethod, Prepared, RuntimeForm
+from ..forms.families import (
+    check_criterion_option,
     check_family_options,
     high_first,
     pow2_poly_form,
 )
-from ._forms import check_integer_option, squaring_floor
+from ..forms.primitives import check_integer_option, squaring_floor
 
 MAX_DEGREE = 4
 
@@ -83,12 +91,8 @@ def _prepare(
     criterion: str = "relative",
     epicenter: float = EPICENTER,
 ) -> Prepared:
-    from ..fitting.family_tables import fitted_family
-
     degree = check_integer_option("degree", degree, 1, MAX_DEGREE)
     if squarings is None:
-        from ._families import check_criterion_option
-
         squarings = default_squarings(degree, check_criterion_option(criterion))
     criterion, epicenter, squarings = check_family_options(
         criterion, epicenter, squarings, 0, MAX_SQUARINGS
@@ -114,17 +118,8 @@ def _runtime(
     criterion: str = "relative",
     epicenter: float = EPICENTER,
 ) -> RuntimeForm:
-    from ..fitting.family_tables import (
-        check_runtime_epicenter,
-        column_notes,
-        column_runtime,
-        tabulated_runtime_columns,
-    )
-
     degree = check_integer_option("degree", degree, 1, MAX_DEGREE)
     if squarings is None:
-        from ._families import check_criterion_option
-
         squarings = default_squarings(degree, check_criterion_option(criterion))
     criterion, _, squarings = check_family_options(
         criterion, EPICENTER, squarings, 0, MAX_SQUARINGS

@@ -17,9 +17,9 @@ second) and cached.
 With a run-time $n$ (``uniform=True`` in the shader exports) $p_1$, $q_1$ and the cut are the
 shipped fits, a float32 table of 1024 rows of three, read at $n$ with the rows of
 $\lfloor n \rfloor$ and $\lfloor n \rfloor + 1$ blended linearly (``interpolated_row`` in
-``_forms``), into this formula: the fixed-$n$ lobe at integer $n$. Only the shipped columns
-are accepted (degrees (1, 1), four squarings, either criterion; epicenter 0.6). Between
-integers, measured over $n = k + 1/4, 1/2, 3/4$: relative, at most 0.061 % (at
+``forms.primitives``), into this formula: the fixed-$n$ lobe at integer $n$. Only the
+shipped columns are accepted (degrees (1, 1), four squarings, either criterion; epicenter
+0.6). Between integers, measured over $n = k + 1/4, 1/2, 3/4$: relative, at most 0.061 % (at
 $n = 1.25$, 0.019 % above the larger fixed-$n$ error of $k$ and $k + 1$) and 0.00022 %
 above it from $n = 16$ on; absolute, at most 5.4/255 (at $n = 1.25$) and 0.0004/255 above
 the neighbouring fits. The shader's comment gives these figures as measured; the lobe
@@ -43,9 +43,16 @@ Schlick (1994); the source paper's formula (4), reconstructed, which it generali
 from __future__ import annotations
 
 from ..defaults import EPICENTER, MAX_SQUARINGS
-from ._base import LobeMethod, Prepared, RuntimeForm
-from ._families import check_family_options, high_first, pow2_rational_form
-from ._forms import check_integer_option, squaring_floor
+from ..fitting.family_tables import (
+    check_runtime_epicenter,
+    column_notes,
+    column_runtime,
+    fitted_family,
+    tabulated_runtime_columns,
+)
+from ..forms.base import LobeMethod, Prepared, RuntimeForm
+from ..forms.families import check_family_options, high_first, pow2_rational_form
+from ..forms.primitives import check_integer_option, squaring_floor
 
 DEGREES = ((1, 1), (2, 1), (1, 2))
 
@@ -75,8 +82,6 @@ def _prepare(
     criterion: str = "relative",
     epicenter: float = EPICENTER,
 ) -> Prepared:
-    from ..fitting.family_tables import fitted_family
-
     p, q, squarings, criterion, epicenter = _check_options(
         numerator_degree, denominator_degree, squarings, criterion, epicenter
     )
@@ -110,13 +115,6 @@ def _runtime(
     criterion: str = "relative",
     epicenter: float = EPICENTER,
 ) -> RuntimeForm:
-    from ..fitting.family_tables import (
-        check_runtime_epicenter,
-        column_notes,
-        column_runtime,
-        tabulated_runtime_columns,
-    )
-
     p, q, squarings, criterion, _ = _check_options(
         numerator_degree, denominator_degree, squarings, criterion, EPICENTER
     )

@@ -8,15 +8,16 @@ $t^{n/2^j}$, which is flatter and so better matched, and $j$ squarings raise it.
 $2^j = n$ and $k = 1$ it is exact. Cost: one multiplication, two additions and one division
 for the quotient, then $j$ multiplications; for $j = 5$ ($a = 2^j = 32$) that is the
 paper's "six multiplications in the worst case". One comparison flushes bases so small that
-their power would be below $2^{-126}$ to 0 (see ``squaring_floor`` in ``_forms``): it keeps
-float32 squarings out of the subnormal range, which is very slow on CPUs.
+their power would be below $2^{-126}$ to 0 (see ``squaring_floor`` in
+``forms.primitives``): it keeps float32 squarings out of the subnormal range, which is very
+slow on CPUs.
 
 Policy for $j$ when ``squarings`` is not given: the smallest $j \le$ ``max_squarings``
 (default 5) whose fitted error is at most ``target_error`` (default 1/255, one step of an
 8-bit display at full intensity); where none reaches it, the $j$ with the smallest error.
 
 A given ``k`` (with ``squarings``) must lie in [1e-6, 1e30], where float32 keeps the quotient
-free of 0/0 and inf * 0 (see ``check_lobe_parameter`` in ``_forms``); ``epicenter`` in
+free of 0/0 and inf * 0 (see ``check_lobe_parameter`` in ``forms.primitives``); ``epicenter`` in
 [1e-10, 1).
 
 Notes
@@ -34,8 +35,10 @@ from __future__ import annotations
 
 from .._validation import validate_epicenter
 from ..defaults import EPICENTER, MAX_SQUARINGS, TABLE_MAX_SQUARINGS
-from ._base import LobeMethod, Prepared, RuntimeForm
-from ._forms import (
+from ..fitting.runtime import parameter_fit, parameter_notes, runtime_parameter
+from ..fitting.tables import choose_squarings, fitted_parameter
+from ..forms.base import LobeMethod, Prepared, RuntimeForm
+from ..forms.primitives import (
     FITTED_FORMS,
     check_integer_option,
     check_lobe_parameter,
@@ -57,8 +60,6 @@ RUNTIME_MAX_SQUARINGS = TABLE_MAX_SQUARINGS
 
 def prepare_pow2(name, n, k, squarings, target_error, max_squarings, epicenter):
     """Shared set-up of ``pow2-schlick`` and ``pow2-linear``: pick ``j``, then fit ``k``."""
-    from ..fitting.tables import choose_squarings, fitted_parameter
-
     epicenter = validate_epicenter(epicenter)
     max_squarings = check_integer_option("max_squarings", max_squarings, 0, MAX_SQUARINGS)
     target_error = check_positive_float("target_error", target_error, 0.0, 1.0)
@@ -86,8 +87,6 @@ POW2_OPTIONS = {
 def runtime_pow2(name, squarings, k, target_error, max_squarings, epicenter):
     """Shared run-time-``n`` form of ``pow2-schlick`` and ``pow2-linear``: ``j`` fixed by
     ``squarings``, ``k`` a function of ``n`` fitted to the tables."""
-    from ..fitting.runtime import parameter_fit, parameter_notes, runtime_parameter
-
     check_runtime_fit(name, "k", k, epicenter)
     for option, value, default in (
         ("target_error", target_error, DEFAULT_TARGET_ERROR),
