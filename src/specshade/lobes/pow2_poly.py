@@ -84,6 +84,17 @@ def default_squarings(degree: int, criterion: str) -> int:
     return max(0, (4 if criterion == "relative" else 5) - degree)
 
 
+def _checked_options(degree, squarings, criterion, epicenter) -> tuple:
+    """``(degree, squarings, criterion, epicenter)`` checked, the squarings defaulted."""
+    degree = check_integer_option("degree", degree, 1, MAX_DEGREE)
+    if squarings is None:
+        squarings = default_squarings(degree, check_criterion_option(criterion))
+    criterion, epicenter, squarings = check_family_options(
+        criterion, epicenter, squarings, 0, MAX_SQUARINGS
+    )
+    return degree, squarings, criterion, epicenter
+
+
 def _prepare(
     n: float,
     degree: int = 3,
@@ -91,11 +102,8 @@ def _prepare(
     criterion: str = "relative",
     epicenter: float = EPICENTER,
 ) -> Prepared:
-    degree = check_integer_option("degree", degree, 1, MAX_DEGREE)
-    if squarings is None:
-        squarings = default_squarings(degree, check_criterion_option(criterion))
-    criterion, epicenter, squarings = check_family_options(
-        criterion, epicenter, squarings, 0, MAX_SQUARINGS
+    degree, squarings, criterion, epicenter = _checked_options(
+        degree, squarings, criterion, epicenter
     )
     fit = fitted_family("pow2-poly", n, (degree,), squarings, criterion, epicenter)
     return Prepared(
@@ -118,12 +126,7 @@ def _runtime(
     criterion: str = "relative",
     epicenter: float = EPICENTER,
 ) -> RuntimeForm:
-    degree = check_integer_option("degree", degree, 1, MAX_DEGREE)
-    if squarings is None:
-        squarings = default_squarings(degree, check_criterion_option(criterion))
-    criterion, _, squarings = check_family_options(
-        criterion, EPICENTER, squarings, 0, MAX_SQUARINGS
-    )
+    degree, squarings, criterion, _ = _checked_options(degree, squarings, criterion, EPICENTER)
     check_runtime_epicenter(METHOD.name, criterion, epicenter)
     columns = tabulated_runtime_columns(METHOD.name)
     if ((degree,), squarings, criterion) not in columns:
