@@ -203,3 +203,18 @@ def test_every_column_starts_as_a_fresh_fit_of_it(shipped, column):
             atol=1e-4 * scale,
             err_msg=f"n = {n}",
         )
+
+
+@pytest.mark.parametrize("n", (37.25, 500.5))
+@pytest.mark.parametrize("column", table_columns(), ids=lambda column: column_key(*column))
+def test_a_fit_between_rows_is_as_good_as_its_neighbours(column, n):
+    """Between two shipped rows, the fit on demand errs no more than the worse neighbour
+    (plus 2 %): the error varies smoothly with n along a column, so a fit that falls into
+    another local minimum (as the plain quartic did at n = 500.5 from the linear start,
+    0.0127 against 0.0079) shows up here."""
+    family, degrees, squarings, criterion = column
+    fit = fitted_family(family, n, degrees, squarings, criterion)
+    neighbours = [
+        tabulated(family, k, degrees, squarings, criterion) for k in (int(n), int(n) + 1)
+    ]
+    assert fit.error <= 1.02 * max(entry.error for entry in neighbours)

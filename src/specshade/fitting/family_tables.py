@@ -12,8 +12,10 @@ r"""Shipped fits of the lobe families for n = 1..1024, and fits on demand for th
   multiplications and one division), under both criteria: what its run-time form reads.
 
 That is 9 columns of 1024 fits, 0.74 MB. Every other case (other ``n``, degrees, squarings,
-epicenters) is fitted on demand and cached. ``specshade
-tables --families`` regenerates the file through joblib, one column per task, so the same
+epicenters) is fitted on demand and cached; a non-integer ``n`` of a shipped column is
+fitted from the linear start and from the nearest shipped row, and the better is kept (the
+linear start alone can land in a worse minimum: the plain quartic at n = 500.5 errs 0.0127
+from it, 0.0079 from the row). ``specshade tables --families`` regenerates the file through joblib, one column per task, so the same
 code runs on any joblib backend (a Dask cluster's included).
 
 Along a column the fit of ``n`` starts from that of ``n - 1`` (scaled coefficients vary
@@ -227,7 +229,49 @@ def fitted_family(
     entry = tabulated(family, n, degrees, squarings, criterion, epicenter)
     if entry is not None and math.isfinite(entry.error):
         return entry
-    return fit_family(family, n, degrees, squarings, criterion, epicenter)
+    fit = fit_family(family, n, degrees, squarings, criterion, epicenter)
+    near = _nearest_row(family, fit.n, fit.degrees, squarings, fit.criterion, fit.epicenter)
+    if near is None:
+        return fit
+    started = _fit_from_row(family, fit.n, fit.degrees, squarings, fit.criterion, near)
+    return started if started.error < fit.error else fit
+
+
+def _nearest_row(family, n, degrees, squarings, criterion, epicenter):
+    """The shipped fit of the integer nearest ``n`` in 1..1024, for a shipped column and the
+    epicenter it was fitted for; else ``None``."""
+    if criterion == "relative" and epicenter != SCALE_EPICENTER:
+        return None
+    nearest = min(max(round(n), FAMILY_TABLE_N[0]), FAMILY_TABLE_N[-1])
+    return tabulated(family, nearest, degrees, squarings, criterion)
+
+
+def _scaled(family: str, degrees: tuple, n: float, coefficients) -> tuple:
+    """Coefficients in $x$ in the scaled variable of ``n``'s fit (as the chains start them):
+    the coefficient of $x^{k+1}$ times ``scale(n)^(k+1)``, numerator and denominator apart."""
+    scale = 1.0 - SCALE_EPICENTER ** (1.0 / n)
+    if family == "spherical-gaussian":
+        return (coefficients[0] * scale,)
+    parts = (
+        [coefficients]
+        if family == "pow2-poly"
+        else [
+            coefficients[: degrees[0]],
+            coefficients[degrees[0] :],
+        ]
+    )
+    return tuple(c * scale ** (k + 1) for part in parts for k, c in enumerate(part))
+
+
+@lru_cache(maxsize=256)
+def _fit_from_row(family, n, degrees, squarings, criterion, near) -> FamilyFit:
+    """The fit of ``n`` started from the shipped fit ``near`` of a neighbouring integer, as
+    the table's chain starts each fit from the last; on demand, for an ``n`` between or past
+    the rows, it lands in the chain's minimum where the linear start may not."""
+    start = _scaled(family, degrees, near.n, near.coefficients)
+    return fit_from_starts(
+        family, n, degrees, squarings, criterion, SCALE_EPICENTER, (start,), relative_start=False
+    )[0]
 
 
 # --------------------------------------------------------------------------- run-time n
