@@ -15,8 +15,9 @@ That is 9 columns of 1024 fits, 0.74 MB. Every other case (other ``n``, degrees,
 epicenters) is fitted on demand and cached; a non-integer ``n`` of a shipped column is
 fitted from the linear start and from the nearest shipped row, and the better is kept (the
 linear start alone can land in a worse minimum: the plain quartic at n = 500.5 errs 0.0127
-from it, 0.0079 from the row). ``specshade tables --families`` regenerates the file through joblib, one column per task, so the same
-code runs on any joblib backend (a Dask cluster's included).
+from it, 0.0079 from the row). ``specshade tables --families`` regenerates the file through
+joblib, one column per task, so the same code runs on any joblib backend (a Dask cluster's
+included).
 
 Along a column the fit of ``n`` starts from that of ``n - 1`` (scaled coefficients vary
 slowly with ``n``); under the absolute criterion, every 32nd ``n`` and wherever the error
