@@ -78,6 +78,7 @@ __all__ = [
     "family_lobe",
     "fit_family",
     "measure_lobe",
+    "scaled_coefficients",
 ]
 
 FAMILIES = ("pow2-poly", "pow2-rational", "spherical-gaussian")
@@ -110,6 +111,31 @@ class FamilyFit:
 
 
 # --------------------------------------------------------------------------- the problem
+
+
+def _rescaled(family: str, degrees: tuple, coefficients, scale: float, into_x: bool) -> tuple:
+    """Each coefficient of $x^{k+1}$ divided by ``scale^(k+1)`` (``into_x``) or multiplied
+    by it; for ``pow2-rational``, the numerator's and the denominator's apart."""
+    split = [len(coefficients)] if family != "pow2-rational" else [degrees[0], len(coefficients)]
+    parts = [coefficients[start:stop] for start, stop in zip([0, *split[:-1]], split)]
+    return tuple(
+        float(c) / scale ** (k + 1) if into_x else float(c) * scale ** (k + 1)
+        for part in parts
+        for k, c in enumerate(part)
+    )
+
+
+def scaled_coefficients(family: str, degrees: tuple, n: float, coefficients) -> tuple:
+    """Coefficients in $x$ of a fit of ``n`` in the scaled variable that the fitter starts
+    from (the inverse of what a fit returns), as the tables chain their fits.
+
+    Examples
+    --------
+    >>> scaled_coefficients("pow2-poly", (1,), 1.0, (-1.0,))
+    (-0.4,)
+    """
+    scale = 1.0 - SCALE_EPICENTER ** (1.0 / n)
+    return _rescaled(family, tuple(degrees), coefficients, scale, into_x=False)
 
 
 class _Problem:
@@ -145,14 +171,7 @@ class _Problem:
 
     def in_x(self, a) -> tuple:
         """Scaled coefficients back in $x$."""
-        if self.family == "spherical-gaussian":
-            return (float(a[0]) / self.scale,)
-        if self.family == "pow2-poly":
-            return tuple(float(c) / self.scale ** (k + 1) for k, c in enumerate(a))
-        dp, _ = self.degrees
-        p = [float(c) / self.scale ** (k + 1) for k, c in enumerate(a[:dp])]
-        q = [float(c) / self.scale ** (k + 1) for k, c in enumerate(a[dp:])]
-        return tuple(p + q)
+        return _rescaled(self.family, self.degrees, a, self.scale, into_x=True)
 
     def error(self, a, u, with_jacobian: bool = False, cut=None):
         """The error under the criterion at ``u`` (and its Jacobian in ``a``); ``cut`` is

@@ -56,6 +56,7 @@ from .families import (
     fit_from_starts,
     measure_lobe,
     measurement_grid,
+    scaled_coefficients,
 )
 
 FAMILY_TABLE_FILE = "families.json"
@@ -247,29 +248,12 @@ def _nearest_row(family, n, degrees, squarings, criterion, epicenter):
     return tabulated(family, nearest, degrees, squarings, criterion)
 
 
-def _scaled(family: str, degrees: tuple, n: float, coefficients) -> tuple:
-    """Coefficients in $x$ in the scaled variable of ``n``'s fit (as the chains start them):
-    the coefficient of $x^{k+1}$ times ``scale(n)^(k+1)``, numerator and denominator apart."""
-    scale = 1.0 - SCALE_EPICENTER ** (1.0 / n)
-    if family == "spherical-gaussian":
-        return (coefficients[0] * scale,)
-    parts = (
-        [coefficients]
-        if family == "pow2-poly"
-        else [
-            coefficients[: degrees[0]],
-            coefficients[degrees[0] :],
-        ]
-    )
-    return tuple(c * scale ** (k + 1) for part in parts for k, c in enumerate(part))
-
-
 @lru_cache(maxsize=256)
 def _fit_from_row(family, n, degrees, squarings, criterion, near) -> FamilyFit:
     """The fit of ``n`` started from the shipped fit ``near`` of a neighbouring integer, as
     the table's chain starts each fit from the last; on demand, for an ``n`` between or past
     the rows, it lands in the chain's minimum where the linear start may not."""
-    start = _scaled(family, degrees, near.n, near.coefficients)
+    start = scaled_coefficients(family, degrees, near.n, near.coefficients)
     return fit_from_starts(
         family, n, degrees, squarings, criterion, SCALE_EPICENTER, (start,), relative_start=False
     )[0]
