@@ -33,9 +33,9 @@ def mp_lobe(coefficients, squarings, cut, x):
     return max(base, mpmath.mpf(0)) ** (2**squarings)
 
 
+@mpmath.workdps(40)
 def mp_signed_errors(coefficients, squarings, cut, n, points=1500):
     """The relative error on the epicenter 0.6 <= t^n at ``points`` abscissas, in mpmath."""
-    mpmath.mp.dps = 40
     width = 1 - mpmath.mpf("0.6") ** (mpmath.mpf(1) / n)
     errors = []
     for i in range(points):

@@ -50,9 +50,9 @@ def mp_base(family, coefficients, x):
     return 1 + sum(mpmath.mpf(c) * x ** (k + 1) for k, c in enumerate(coefficients))
 
 
+@mpmath.workdps(30)
 def mp_error(family, coefficients, squarings, cut, n, criterion, points=1200):
     """The error of a stored row, measured in mpmath on its own grid."""
-    mpmath.mp.dps = 30
     n = mpmath.mpf(n)
     if criterion == "relative":
         width = 1 - mpmath.mpf("0.6") ** (1 / n)
