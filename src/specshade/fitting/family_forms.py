@@ -104,7 +104,7 @@ def cut_point(family: str, degrees: tuple, coefficients, high: float = 1.0) -> f
         q = np.array([1.0] + coefficients[dp:])
         dp_ = np.polynomial.polynomial.polyder(p)
         dq_ = np.polynomial.polynomial.polyder(q)
-        numerator = np.polynomial.polynomial.polysub(
+        numerator: np.ndarray = np.polynomial.polynomial.polysub(
             np.polynomial.polynomial.polymul(dp_, q), np.polynomial.polynomial.polymul(p, dq_)
         )
         candidates = _roots_in(p, high) + _roots_in(numerator, high) + _roots_in(q, high)
