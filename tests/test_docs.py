@@ -15,6 +15,7 @@ import importlib
 import inspect
 import re
 import textwrap
+from pathlib import Path
 
 import pytest
 
@@ -212,3 +213,15 @@ def test_the_parser_is_strict():
     indented = "Sum.\n\n    Parameters\n    ----------\n    x\n"
     assert sections(indented) == {}
     assert entry_names(["    x : int", "x", "not a name here"]) == {"x"}
+
+
+def test_no_source_file_holds_a_control_character():
+    """A backslash swallowed by a non-raw string (``"\\a"`` of ``\\arccos``, ``"\\r"`` of
+    ``\\rfloor``) leaves a control byte in the text: none but newline and tab anywhere."""
+    root = Path(importlib.import_module("specshade").__file__).parent
+    files = sorted(root.rglob("*.py")) + sorted(root.rglob("*.js")) + sorted(root.rglob("*.html"))
+    assert len(files) > 50
+    for path in files:
+        data = path.read_bytes()
+        bad = sorted({byte for byte in data if byte < 32 and byte not in (9, 10)})
+        assert bad == [], f"{path}: control bytes {bad}"

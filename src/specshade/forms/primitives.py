@@ -109,9 +109,9 @@ HALF_PI_FLOAT32 = float(np.float32(math.pi / 2))
 
 
 def arccos_cephes(x, one_minus_x):
-    r"""$rccos x$ for $x \in [0, 1]$ with Cephes' single-precision ``asinf`` polynomial:
-    $2 rcsin\sqrt{(1 - x)/2}$ above 1/2 (from ``one_minus_x``, which a caller may compute
-    without cancellation), $\pi/2 - rcsin x$ below; about 2 ulps wherever ``sqrt`` and
+    r"""$\arccos x$ for $x \in [0, 1]$ with Cephes' single-precision ``asinf`` polynomial:
+    $2 \arcsin\sqrt{(1 - x)/2}$ above 1/2 (from ``one_minus_x``, which a caller may compute
+    without cancellation), $\pi/2 - \arcsin x$ below; about 2 ulps wherever ``sqrt`` and
     the arithmetic are accurate, for one square root and six multiply-adds.
 
     Shader languages give ``acos`` no precision requirement (Mesa's errs by up to
@@ -251,20 +251,18 @@ def forms_of_n(formula, arguments, notes: tuple):
 def interpolated_row(table, n, first_n: float = 1.0) -> tuple:
     r"""Row ``n`` of a table of per-exponent constants, for a run-time ``n``.
 
-        ``table`` is a read-only float32 array of shape ``(rows, columns)`` whose row ``r``
-        holds the constants of exponent ``first_n + r``; the row of a fractional ``n`` is the
-        linear blend of the rows of $\lfloor n
-    floor$ and $\lfloor n
-    floor + 1$ (the last
-        row for the largest ``n``). Written with the operations of a formula (table reads by
-        :func:`~specshade._ops.gather`), so a shader computes it from the same table.
-        Returns one value per column.
+    ``table`` is a read-only float32 array of shape ``(rows, columns)`` whose row ``r``
+    holds the constants of exponent ``first_n + r``; the row of a fractional ``n`` is the
+    linear blend of the rows of $\lfloor n \rfloor$ and $\lfloor n \rfloor + 1$ (the last
+    row for the largest ``n``). Written with the operations of a formula (table reads by
+    :func:`~specshade._ops.gather`), so a shader computes it from the same table.
+    Returns one value per column.
 
-        Examples
-        --------
-        >>> table = np.array([[1.0, 10.0], [2.0, 20.0], [4.0, 40.0]], dtype=np.float32)
-        >>> [float(v) for v in interpolated_row(table, np.float32(2.5))]
-        [3.0, 30.0]
+    Examples
+    --------
+    >>> table = np.array([[1.0, 10.0], [2.0, 20.0], [4.0, 40.0]], dtype=np.float32)
+    >>> [float(v) for v in interpolated_row(table, np.float32(2.5))]
+    [3.0, 30.0]
     """
     rows, columns = table.shape
     flat = table.reshape(-1)
