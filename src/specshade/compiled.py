@@ -19,10 +19,12 @@ are compiled without ``parallel=True`` and run on Python threads of their own
 
 from __future__ import annotations
 
+import sys
 import threading
 
 import numpy as np
 
+from ._kernel_files import kernel_module
 from ._ops import _register_numba_overloads
 from .forms.base import Prepared
 
@@ -114,18 +116,46 @@ def kernel(t, out, zero, one, {names}):
 """
 
 
+# A kernel kept on disk (specshade._kernel_files): the formula imported by name, and the
+# kernel compiled with cache=True, so that numba stores its machine code beside the module.
+_KERNEL_MODULE = """import numba
+
+from {module} import {name} as formula
+
+scalar = numba.njit(error_model="numpy")(formula)
+
+"""
+
+
 def _build_kernel(formula, arity: int, literals: dict):
     import numba
 
-    scalar, _ = scalar_lobe(Prepared(formula, (), {}))
     # numba's parallel loops take no ``*args``, so the kernel is written out for the
     # formula's arity.
     names = ", ".join(f"a{i}" for i in range(arity))
     values = ", ".join(str(literals[i]) if i in literals else f"a{i}" for i in range(arity))
+    loop = _KERNEL_SOURCE.format(names=names, values=values)
+    module = None
+    if importable_by_name(formula):
+        header = _KERNEL_MODULE.format(module=formula.__module__, name=formula.__qualname__)
+        decorator = '@numba.njit(parallel=True, nogil=True, error_model="numpy", cache=True)'
+        module = kernel_module("lobe_kernel", header + decorator + loop)
+    if module is not None:
+        return module.kernel
+    # A formula that cannot be imported by name (a closure, a test's own), or no disk cache:
+    # compiled in memory, for this process only.
+    scalar, _ = scalar_lobe(Prepared(formula, (), {}))
     namespace = {"numba": numba, "scalar": scalar}
-    exec(_KERNEL_SOURCE.format(names=names, values=values), namespace)
+    exec(loop, namespace)
     # Launched through run_parallel only (see "Concurrent calls" above).
     return numba.njit(parallel=True, nogil=True, error_model="numpy")(namespace["kernel"])
+
+
+def importable_by_name(function) -> bool:
+    """Whether ``function`` is what its module's attribute of its name holds."""
+    module = sys.modules.get(getattr(function, "__module__", None) or "")
+    name = getattr(function, "__qualname__", "")
+    return module is not None and name.isidentifier() and getattr(module, name, None) is function
 
 
 def integer_literals(args: tuple) -> tuple:

@@ -53,6 +53,7 @@ import numpy as np
 from numba import njit
 
 from .. import compiled
+from .._kernel_files import kernel_module
 from .raster import HALF_PIXEL, STATE_BACK, SUBPIXEL, original_weights
 
 SHADINGS = ("flat", "gouraud", "phong")
@@ -274,6 +275,46 @@ def towards(eye, sx, sy, sz, nx, ny, nz):
 _KERNELS: dict = {}
 _LOCK = threading.RLock()
 
+# The kernels kept on disk (specshade._kernel_files), whose machine code numba keeps beside
+# them: the lobe imported by name, the reflection model and the two loops of this module.
+_KERNEL_MODULE = """import math
+
+import numba
+
+from specshade.render.shading import surface_at, towards
+
+{lobe}
+{reflection}
+reflect = numba.njit(nogil=True, error_model="numpy")(reflect)
+{pixels}
+shade_pixels = numba.njit(nogil=True, error_model="numpy", cache=True)(shade_pixels)
+shade_points = numba.njit(nogil=True, error_model="numpy", cache=True)(shade_points)
+"""
+
+
+def _imported_as(function, name: str) -> str | None:
+    """A line of module text binding ``name`` to ``function`` compiled by numba, imported by
+    its own name; ``None`` where it cannot be imported so."""
+    python = getattr(function, "py_func", function)
+    if not compiled.importable_by_name(python):
+        return None
+    return (
+        f"from {python.__module__} import {python.__qualname__} as _{name}\n"
+        f'{name} = numba.njit(error_model="numpy")(_{name})\n'
+    )
+
+
+def _lobe_source(lobe_function) -> str | None:
+    """Module text that defines ``lobe`` as ``lobe_function`` (a formula or a
+    :func:`composite_lobe`), or ``None`` where a formula cannot be imported by name."""
+    if lobe_function in _COMPOSITE_SOURCES:
+        source, functions = _COMPOSITE_SOURCES[lobe_function]
+        lines = [_imported_as(function, f"f{k}") for k, function in enumerate(functions)]
+        if any(line is None for line in lines):
+            return None
+        return "".join(lines) + source + 'lobe = numba.njit(error_model="numpy")(lobe)\n'
+    return _imported_as(lobe_function, "lobe")
+
 
 def kernels_for(lobe_function, arity: int, literals: tuple = ()):
     """``(shade_pixels, shade_points)`` compiled around ``lobe_function`` of ``arity`` constants.
@@ -302,13 +343,25 @@ def kernels_for(lobe_function, arity: int, literals: tuple = ()):
             }
             # A trailing comma keeps the generated code valid when the formula has no constant.
             names_argument = names + "," if arity else ""
-            exec(REFLECTION_SOURCE.format(names=names_argument, indexed=indexed), namespace)
+            reflection = REFLECTION_SOURCE.format(names=names_argument, indexed=indexed)
+            pixels = PIXELS_SOURCE.format(names=names_argument)
+            lobe = _lobe_source(lobe_function)
+            module = None
+            if lobe is not None:
+                text = _KERNEL_MODULE.format(lobe=lobe, reflection=reflection, pixels=pixels)
+                module = kernel_module("shading_kernel", text)
+            if module is not None:
+                kernels = (module.shade_pixels, module.shade_points)
+                _KERNELS[key] = kernels
+                return kernels
+            # A lobe that cannot be imported by name, or no disk cache: compiled in memory.
+            exec(reflection, namespace)
             # The numpy error model drops the zero-division checks: every division here is
             # guarded, and the checks cost a third of the pixel loop's time.
             namespace["reflect"] = numba.njit(nogil=True, error_model="numpy")(
                 namespace["reflect"]
             )
-            exec(PIXELS_SOURCE.format(names=names_argument), namespace)
+            exec(pixels, namespace)
             kernels = (
                 numba.njit(nogil=True, error_model="numpy")(namespace["shade_pixels"]),
                 numba.njit(nogil=True, error_model="numpy")(namespace["shade_points"]),
@@ -326,6 +379,7 @@ def _signature(args) -> tuple:
 
 
 _COMPOSITES: dict = {}
+_COMPOSITE_SOURCES: dict = {}  # each composite lobe: its module text and its formulas
 
 
 def composite_lobe(functions: tuple, arities: tuple):
@@ -348,9 +402,11 @@ def composite_lobe(functions: tuple, arities: tuple):
                 lines.append(f"    if which == {k}:\n        return {call}")
             lines[-1] = lines[-1].split("\n")[1].replace("        ", "    ", 1)
             source = f"def lobe(t, which{''.join(', ' + name for name in names)}):\n"
-            exec(source + "\n".join(lines) + "\n", namespace)
+            source += "\n".join(lines) + "\n"
+            exec(source, namespace)
             composite = numba.njit(error_model="numpy")(namespace["lobe"])
             _COMPOSITES[key] = composite
+            _COMPOSITE_SOURCES[composite] = (source, functions)
         return composite
 
 
