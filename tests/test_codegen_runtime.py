@@ -9,6 +9,8 @@ library's stated errors elsewhere.
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
@@ -42,23 +44,8 @@ RUNTIME_CASES = [
     for method in specshade.method_names()
     if specshade.get_method(method).runtime is not None
 ]
-# The methods that must have a run-time form (the shader exports promise it for these).
-WITH_RUNTIME = {
-    "exact",
-    "taylor",
-    "chebyshev",
-    "lyon",
-    "power-angle",
-    "lut",
-    "schlick",
-    "kuijk-blake",
-    "scaled-schlick",
-    "pow2-schlick",
-    "pow2-linear",
-    "pow2-poly",
-    "pow2-rational",
-    "spherical-gaussian",
-}
+# Every method has a run-time form (the shader exports promise it for each).
+WITH_RUNTIME = set(specshade.method_names())
 EXPONENTS = np.array(
     [
         1.0,
@@ -233,6 +220,7 @@ def runtime_c(tmp_path_factory):
     )
 
 
+@pytest.mark.slow
 def test_runtime_c_matches_numpy(runtime_c):
     _, run = runtime_c
     agreement = {}
@@ -255,6 +243,7 @@ def test_runtime_c_matches_numpy(runtime_c):
     } <= exact
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not _has("g++"), reason="needs g++")
 def test_runtime_cpp_and_metal_agree_with_c(runtime_c, tmp_path):
     sources, c = runtime_c
@@ -277,6 +266,7 @@ def test_runtime_cpp_and_metal_agree_with_c(runtime_c, tmp_path):
         np.testing.assert_array_equal(metal(k, T_GRID, N_GRID), expected, err_msg=str(case))
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(
     not _has("glslangValidator") or not _has("spirv-val"),
     reason="needs glslang-tools and spirv-tools",
@@ -309,6 +299,7 @@ def test_runtime_glsl_compiles(version, tmp_path):
         _run(["spirv-val", "--target-env", environment, "runtime.spv"], tmp_path)
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(
     not _has("glslangValidator") or not _has("spirv-val"),
     reason="needs glslang-tools and spirv-tools",
@@ -341,66 +332,88 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
 """
 
 
-# lavapipe compiles a constant table indexed at run time slowly: spherical-gaussian's 1024
-# entries in a fraction of a second, but lut's 4096 (16 samples) or pow2-poly's 4096 to 5120
-# in a minute or more each, and pow2-rational's 3072 had not finished after ten minutes.
-# Larger tables are validated by naga and not run.
+# lavapipe compiles a table indexed at run time slowly: spherical-gaussian's 1024 entries in
+# about 24 s (292 s while the table was a `const` array), lut's 4096 (16 samples) or
+# pow2-poly's 4096 to 5120 in minutes each, and pow2-rational's 3072 had not finished after
+# ten minutes. Larger tables are validated by naga and not run.
 WGSL_RUN_TABLE_ENTRIES = 1024
 
 
-def test_runtime_wgsl_runs_on_lavapipe(wgpu_device):  # noqa: F811 - the fixture
+def _table_entries(method, options):
+    return sum(table.value.size for table in trace_runtime(method, **options).tables())
+
+
+WGSL_RUN_CASES = [c for c in RUNTIME_CASES if _table_entries(*c) <= WGSL_RUN_TABLE_ENTRIES]
+WGSL_VALIDATE_CASES = [c for c in RUNTIME_CASES if c not in WGSL_RUN_CASES]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("method", "options"), WGSL_VALIDATE_CASES)
+def test_runtime_wgsl_with_a_large_table_is_valid_for_naga(wgpu_device, method, options):  # noqa: F811
+    wgpu, device = wgpu_device
+    source = shader_source(method, language="wgsl", uniform=True, **options) + _WGSL_PAIR_MAIN
+    module = device.create_shader_module(code=source)  # naga validates
+    pipeline = device.create_compute_pipeline(
+        layout="auto", compute={"module": module, "entry_point": "main"}
+    )
+    assert pipeline.get_bind_group_layout(0) is not None
+    # The control: naga refuses the same shader with a table one entry short.
+    size = int(re.search(r"array<f32, (\d+)>", source).group(1))
+    short = source.replace(f"array<f32, {size}>", f"array<f32, {size + 1}>", 2)
+    with pytest.raises(Exception, match=r"(?i)valid|error|expected"):
+        device.create_shader_module(code=short)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("method", "options"), WGSL_RUN_CASES)
+def test_runtime_wgsl_runs_on_lavapipe(wgpu_device, method, options):  # noqa: F811
     wgpu, device = wgpu_device
     usage = wgpu.BufferUsage
     finite = np.isfinite(N_GRID)  # WGSL may assume no NaN or infinity in n
     t, n = T_GRID[finite], N_GRID[finite]
-    agreement = {}
-    for method, options in RUNTIME_CASES:
-        source = shader_source(method, language="wgsl", uniform=True, **options)
-        module = device.create_shader_module(code=source + _WGSL_PAIR_MAIN)  # naga validates
-        graph = trace_runtime(method, **options)
-        if sum(table.value.size for table in graph.tables()) > WGSL_RUN_TABLE_ENTRIES:
-            continue  # naga's validation only: see WGSL_RUN_TABLE_ENTRIES
-        pipeline = device.create_compute_pipeline(
-            layout="auto", compute={"module": module, "entry_point": "main"}
-        )
-        buffers = [device.create_buffer_with_data(data=a, usage=usage.STORAGE) for a in (t, n)]
-        out = device.create_buffer(size=t.nbytes, usage=usage.STORAGE | usage.COPY_SRC)
-        group = device.create_bind_group(
-            layout=pipeline.get_bind_group_layout(0),
-            entries=[
-                {"binding": i, "resource": {"buffer": b}} for i, b in enumerate(buffers + [out])
-            ],
-        )
-        encoder = device.create_command_encoder()
-        compute = encoder.begin_compute_pass()
-        compute.set_pipeline(pipeline)
-        compute.set_bind_group(0, group)
-        compute.dispatch_workgroups(-(-t.size // 64))
-        compute.end()
-        device.queue.submit([encoder.finish()])
-        got = np.frombuffer(device.queue.read_buffer(out), dtype=np.float32)
-        expected = evaluate(graph, t, n=n)
-        differ = got.view(np.uint32) != expected.view(np.uint32)
-        if differ.any():
-            uncertain = [
-                node for node in graph.nodes if node.op in TRANSCENDENTAL + ("divide", "sqrt")
-            ]
-            if len(uncertain) <= 6:
-                from test_codegen import wgsl_error
+    source = shader_source(method, language="wgsl", uniform=True, **options)
+    module = device.create_shader_module(code=source + _WGSL_PAIR_MAIN)  # naga validates
+    graph = trace_runtime(method, **options)
+    pipeline = device.create_compute_pipeline(
+        layout="auto", compute={"module": module, "entry_point": "main"}
+    )
+    buffers = [device.create_buffer_with_data(data=a, usage=usage.STORAGE) for a in (t, n)]
+    out = device.create_buffer(size=t.nbytes, usage=usage.STORAGE | usage.COPY_SRC)
+    group = device.create_bind_group(
+        layout=pipeline.get_bind_group_layout(0),
+        entries=[{"binding": i, "resource": {"buffer": b}} for i, b in enumerate(buffers + [out])],
+    )
+    encoder = device.create_command_encoder()
+    compute = encoder.begin_compute_pass()
+    compute.set_pipeline(pipeline)
+    compute.set_bind_group(0, group)
+    compute.dispatch_workgroups(-(-t.size // 64))
+    compute.end()
+    device.queue.submit([encoder.finish()])
+    got = np.frombuffer(device.queue.read_buffer(out), dtype=np.float32)
+    assert got.shape == t.shape and np.isfinite(got).all()
+    expected = evaluate(graph, t, n=n)
+    differ = got.view(np.uint32) != expected.view(np.uint32)
+    if differ.any():
+        uncertain = [
+            node for node in graph.nodes if node.op in TRANSCENDENTAL + ("divide", "sqrt")
+        ]
+        if len(uncertain) <= 6:
+            from test_codegen import wgsl_error
 
-                low, high = envelope(graph, t[differ], wgsl_error, uncertain, n=n[differ])
-                bad = (got[differ] < low - WGSL_ROUNDING_SLACK) | (
-                    got[differ] > high + WGSL_ROUNDING_SLACK
-                )
-                assert not bad.any(), (method, t[differ][bad][:3], n[differ][bad][:3])
-            else:  # too many uncertain values for the envelope's corners: a loose bound
-                assert np.abs(got - expected).max() <= 1e-3, method
-        agreement[method] = (
-            "bit-identical"
-            if not differ.any()
-            else _agreement(differ.mean(), got[differ], expected[differ])
-        )
-    print("\nWGSL, run-time n: " + "; ".join(f"{m}: {a}" for m, a in agreement.items()))
+            low, high = envelope(graph, t[differ], wgsl_error, uncertain, n=n[differ])
+            bad = (got[differ] < low - WGSL_ROUNDING_SLACK) | (
+                got[differ] > high + WGSL_ROUNDING_SLACK
+            )
+            assert not bad.any(), (method, t[differ][bad][:3], n[differ][bad][:3])
+        else:  # too many uncertain values for the envelope's corners: a loose bound
+            assert np.abs(got - expected).max() <= 1e-3, method
+    agreement = (
+        "bit-identical"
+        if not differ.any()
+        else _agreement(differ.mean(), got[differ], expected[differ])
+    )
+    print(f"\nWGSL, run-time n, {method}: {agreement}")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -429,6 +442,7 @@ def toy_runtime_method(monkeypatch):
     lobes._prepare_cached.cache_clear()
 
 
+@pytest.mark.slow
 def test_a_new_runtime_formula_compiles_everywhere(toy_runtime_method, tmp_path):
     from specshade.glsl import export_lobe
 

@@ -14,7 +14,7 @@ import specshade
 from specshade import lobes, shader_source
 from specshade.codegen import trace_runtime
 from specshade.codegen.evaluate import evaluate
-from specshade.fitting.families import measurement_grid
+from specshade.fitting.families import FAMILIES, measurement_grid
 from specshade.fitting.family_tables import (
     RUNTIME_FAR_N,
     column_notes,
@@ -52,11 +52,7 @@ def _error(lobe, t, n, criterion) -> float:
 
 
 def test_every_shipped_column_has_a_runtime_form():
-    assert {family for family, *_ in COLUMNS} == {
-        "pow2-poly",
-        "pow2-rational",
-        "spherical-gaussian",
-    }
+    assert {family for family, *_ in COLUMNS} == set(FAMILIES)
     for column in COLUMNS:
         graph = trace_runtime(column[0], **_options(*column))
         [table] = graph.tables()

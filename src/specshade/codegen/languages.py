@@ -356,8 +356,12 @@ class WGSL(Language):
         return f"let {name}: f32 = {expression};"
 
     def table(self, name, values):
+        # A module-scope private variable, never written: naga copies a `const` array into a
+        # function-local one at every dynamic index, which Mesa's lavapipe took 292 s to
+        # compile for a 1024-entry table (24 s for this form).
         size = len(values)
-        return f"const {name} = array<f32, {size}>(\n{_values_block(values)}\n);"
+        kind = f"array<f32, {size}>"
+        return f"var<private> {name}: {kind} = {kind}(\n{_values_block(values)}\n);"
 
     def parameter(self, name):
         return f"{name}: f32"
