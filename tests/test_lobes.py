@@ -463,10 +463,20 @@ class TestNoCopyAndOut:
         peak = _peak_traced_bytes(lambda: specular(t, 64, method, backend="numba", out=out))
         assert peak < 0.01 * t.nbytes, peak / t.nbytes
 
+    # One path, whatever the method: every dtype, shape and backend with one method, and
+    # every method with one shape.
     @pytest.mark.parametrize("backend", ["numpy", "numba", "auto"])
     @pytest.mark.parametrize("dtype", [np.float32, np.float64, np.float16])
     @pytest.mark.parametrize("shape", [(7,), (3, 5), (), (0,), (40000,)])
-    def test_out_is_filled_and_returned(self, method, backend, dtype, shape):
+    def test_out_is_filled_and_returned(self, backend, dtype, shape):
+        self._check_out("pow2-schlick", backend, dtype, shape)
+
+    @pytest.mark.parametrize("backend", ["numpy", "numba"])
+    def test_out_is_filled_and_returned_by_every_method(self, method, backend):
+        self._check_out(method, backend, np.float32, (3, 5))
+
+    @staticmethod
+    def _check_out(method, backend, dtype, shape):
         t = np.random.default_rng(3).random(shape).astype(dtype)
         if shape:
             t.reshape(-1)[:4] = np.array([-1.0, np.nan, 2.0, 0.0])[: t.size]
