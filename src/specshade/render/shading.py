@@ -309,9 +309,12 @@ def _lobe_source(lobe_function) -> str | None:
     :func:`composite_lobe`), or ``None`` where a formula cannot be imported by name."""
     if lobe_function in _COMPOSITE_SOURCES:
         source, functions = _COMPOSITE_SOURCES[lobe_function]
-        lines = [_imported_as(function, f"f{k}") for k, function in enumerate(functions)]
-        if any(line is None for line in lines):
-            return None
+        lines = []
+        for k, function in enumerate(functions):
+            line = _imported_as(function, f"f{k}")
+            if line is None:
+                return None
+            lines.append(line)
         return "".join(lines) + source + 'lobe = numba.njit(error_model="numpy")(lobe)\n'
     return _imported_as(lobe_function, "lobe")
 
