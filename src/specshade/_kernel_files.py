@@ -26,6 +26,7 @@ import importlib.util
 import os
 import stat
 import sys
+from importlib import resources
 from pathlib import Path
 from types import ModuleType
 
@@ -33,7 +34,6 @@ from ._files import write_text
 from ._version import __version__
 
 CACHE_ENVIRONMENT = "SPECSHADE_CACHE_DIR"
-_PACKAGE = Path(__file__).resolve().parent
 
 
 def cache_folder() -> Path | None:
@@ -52,9 +52,16 @@ def code_fingerprint() -> str:
     import numpy
 
     digest = hashlib.sha256(f"{__version__} {numba.__version__} {numpy.__version__}".encode())
-    for path in sorted(_PACKAGE.rglob("*.py")):
-        digest.update(str(path.relative_to(_PACKAGE)).encode())
-        digest.update(path.read_bytes())
+    pending = [("", resources.files("specshade"))]  # the package's own files, as resources
+    while pending:
+        prefix, entry = pending.pop()
+        for child in sorted(entry.iterdir(), key=lambda item: item.name):
+            name = f"{prefix}/{child.name}"
+            if child.is_dir() and child.name != "__pycache__":
+                pending.append((name, child))
+            elif child.is_file() and child.name.endswith(".py"):
+                digest.update(name.encode())
+                digest.update(child.read_bytes())
     return digest.hexdigest()
 
 
