@@ -13,6 +13,14 @@ import pytest
 from hypothesis import HealthCheck, settings
 
 import specshade
+from specshade.fitting.families import FAMILIES
+
+# Every test case must check something: _assertion_count fails one whose call ran no assertion.
+pytest_plugins = ["_assertion_count", "_report_cache"]
+
+# Helper modules the tests import: rewrite their asserts, so that the plugin counts them too
+# (test_*.py modules and conftest.py are rewritten anyway).
+pytest.register_assert_rewrite("chromium")
 
 # Property tests: no deadline (a first fit or a numba compile takes a while), no example
 # database written next to the sources, and few examples so the suite stays fast.
@@ -26,6 +34,14 @@ settings.register_profile(
 settings.load_profile("specshade")
 
 METHODS = tuple(specshade.method_names())
+
+
+def slow_families(methods=METHODS) -> list:
+    """``methods`` as parameters, the fitted families marked slow (their property tests fit
+    on demand at every drawn exponent)."""
+    return [pytest.param(m, marks=pytest.mark.slow) if m in FAMILIES else m for m in methods]
+
+
 # The methods with a form whose n is a run-time argument (the exporters' uniform=True).
 RUNTIME_N_METHODS = tuple(m for m in METHODS if specshade.get_method(m).runtime is not None)
 

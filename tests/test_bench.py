@@ -21,6 +21,8 @@ from specshade.bench import (
 from specshade.bench.kernels import Timing, time_call
 from specshade.cli import cli, main
 
+pytestmark = pytest.mark.slow  # benchmark runs
+
 
 @pytest.fixture(scope="module")
 def tiny():

@@ -11,6 +11,8 @@ from specshade import specular
 from specshade.bench import kernel_benchmark, native
 from specshade.cli.report import _bench_table
 
+pytestmark = pytest.mark.slow  # the C compiler
+
 BIT_IDENTICAL = ("schlick", "pow2-schlick", "pow2-linear", "lut", "chebyshev")
 TRANSCENDENTAL = ("exact", "taylor", "power-angle", "kuijk-blake")
 EXPONENTS = (1, 7.5, 64, 256)

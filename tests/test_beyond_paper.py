@@ -25,6 +25,8 @@ from specshade.analysis.lossless import (
 from specshade.gl import gl_available
 from specshade.render import load_scene, render
 
+pytestmark = pytest.mark.slow  # the frontier fits and the lossless pictures
+
 # A dense grid finds the largest error to within this share of the refined measurement.
 GRID_SHARE = 1e-3
 

@@ -34,6 +34,8 @@ from specshade.analysis.metrics import measure
 from specshade.render import render
 from specshade.render.scene import Material, load_scene
 
+pytestmark = pytest.mark.slow  # headless Chromium
+
 TEAPOT_SIZE = (480, 360)  # the explorer's teapot frame: the report's comparison size
 AGREEMENT_STEPS = 2
 AGREEMENT_SHARE = 0.99

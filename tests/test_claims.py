@@ -23,6 +23,8 @@ from specshade.analysis.claims import (
     write_claims_json,
 )
 
+pytestmark = pytest.mark.slow  # every claim measured
+
 VERDICTS = {"reproduced", "differs", "cannot be checked"}
 REQUIRED_KEYS = {"id", "claim", "paper_value", "measured_value", "verdict", "detail"}
 EPICENTER = 0.6

@@ -394,6 +394,7 @@ def c_library(c_sources, tmp_path_factory):
     )
 
 
+@pytest.mark.slow
 def test_c_matches_numpy(c_library):
     agreement = {}
     for k, (method, n) in enumerate(CASES):
@@ -413,6 +414,7 @@ def test_c_matches_numpy(c_library):
     } <= exact_methods
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not _has("g++"), reason="needs g++")
 def test_cpp_compiles_the_c_and_agrees_bit_for_bit(c_sources, c_library, tmp_path):
     cpp = _build(c_sources, ["g++", "-std=c++11", "-pedantic", "-x", "c++"], ".cpp", tmp_path)
@@ -424,6 +426,7 @@ def test_cpp_compiles_the_c_and_agrees_bit_for_bit(c_sources, c_library, tmp_pat
         )
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not _has("cc"), reason="needs cc")
 def test_c_with_fma_matches_the_fused_graph(tmp_path):
     cases = [case for case in CASES if case[1] in (2, 64, 1000)]
@@ -490,6 +493,7 @@ def _glsl_shader(version: str, cases, fma=False, input_name="v_t") -> tuple[str,
     return head + "\n".join(functions) + main.format(total=" + ".join(calls)), len(calls)
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(
     not _has("glslangValidator") or not _has("spirv-val"),
     reason="needs glslang-tools and spirv-tools (apt-get install glslang-tools spirv-tools)",
@@ -516,6 +520,7 @@ def test_glsl_compiles(version, tmp_path):
         _run(["spirv-val", "fused.spv"], tmp_path)
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(
     not _has("glslangValidator") or not _has("spirv-val"),
     reason="needs glslang-tools and spirv-tools",
@@ -564,6 +569,7 @@ inline float clamp(float x, float low, float high) { return min(max(x, low), hig
 """
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not _has("g++"), reason="needs g++")
 def test_metal_parses_as_cpp_and_runs_as_c(c_library, tmp_path):
     sources = [shader_source(method, n, language="metal") for method, n in CASES]
@@ -696,6 +702,7 @@ WGSL_CASES = [
 ]
 
 
+@pytest.mark.slow
 def test_wgsl_runs_on_lavapipe(wgpu_device):
     wgpu, device = wgpu_device
     large = cosines(1 << 20, seed=11)
@@ -751,6 +758,7 @@ def toy_method(monkeypatch):
     lobes._prepare_cached.cache_clear()
 
 
+@pytest.mark.slow
 def test_a_new_formula_compiles_everywhere(toy_method, tmp_path):
     sources = {
         (language, version): shader_source(toy_method, 3.0, language=language, version=version)
@@ -785,6 +793,7 @@ def test_a_new_formula_compiles_everywhere(toy_method, tmp_path):
         )
 
 
+@pytest.mark.slow
 def test_wgsl_fma_and_a_new_formula_run_on_lavapipe(toy_method, wgpu_device):
     wgpu, device = wgpu_device
     t = cosines(1 << 16, seed=5)
@@ -817,6 +826,7 @@ def every_function_formula(t, scale):
     return a * 0.0625 + b * 0.125 + c * 0.25
 
 
+@pytest.mark.slow
 def test_every_operation_compiles_in_every_language(tmp_path):
     graph = trace(Prepared(every_function_formula, (0.5,), {}), method="every-function")
     used = {node.op for node in graph.nodes}

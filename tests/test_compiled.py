@@ -314,6 +314,7 @@ def test_numba_is_available():
     assert compiled.numba_available()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", CASES, ids=_case_id)
 @pytest.mark.parametrize("dtype", [np.float32, np.float64])
 def test_numba_agrees_with_numpy(case, dtype):
@@ -567,6 +568,7 @@ def _threading_layers() -> list[str]:
     return layers
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("layer", _threading_layers())
 def test_concurrent_calls_are_safe_on_every_threading_layer(layer, tmp_path):
     import os

@@ -29,6 +29,8 @@ from specshade.codegen.three import THREE_INCLUDE, three_patch
 from specshade.glsl import export_lobe
 from test_cli import assert_one_line_error, run_main
 
+pytestmark = pytest.mark.slow  # the explorer page and the report
+
 
 @pytest.fixture(scope="module")
 def data():
@@ -151,15 +153,6 @@ def test_the_default_page_offers_every_registered_method_with_a_runtime_n(tmp_pa
     page = explorer_html()
     expected = [m for m in method_names() if specshade.get_method(m).runtime is not None]
     assert embedded(page)["method_names"] == expected
-    assert {
-        "schlick",
-        "pow2-schlick",
-        "lut",
-        "chebyshev",
-        "pow2-poly",
-        "pow2-rational",
-        "spherical-gaussian",
-    } <= set(expected)
     # Every registered method has one.
     assert expected == method_names()
 

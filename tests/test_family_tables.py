@@ -25,6 +25,8 @@ from specshade.fitting.family_tables import (
     tabulated,
 )
 
+pytestmark = pytest.mark.slow  # fresh fits of the shipped columns
+
 SPOT_N = (1, 37, 512, 1024)
 
 

@@ -12,6 +12,8 @@ from specshade import method_names
 from specshade.analysis import figures
 from specshade.lobes.kuijk_blake1989 import kuijk_blake_constants
 
+pytestmark = pytest.mark.slow  # every figure drawn
+
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 APPROXIMATIONS = len(method_names()) - 1  # every method but the exact reference
 

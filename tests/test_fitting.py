@@ -166,6 +166,9 @@ def test_argmax_lies_in_the_epicenter(method):
     for n in exponents_for(method, (2.0, 37.5, 64.0, 256.0, 1000.0)):
         result = fit(method, n)
         if result.max_relative_error == 0:
+            # No error to place: then the lobe is t^n itself on the epicenter.
+            t = np.linspace(epicenter_low(n), 1.0, 1001)
+            np.testing.assert_allclose(specular(t, n, method), t**n, rtol=1e-15, atol=0.0)
             continue
         assert epicenter_low(n) <= result.argmax_t <= 1.0
         assert result.argmax_theta == pytest.approx(math.acos(result.argmax_t), rel=1e-15)

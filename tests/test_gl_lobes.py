@@ -43,6 +43,8 @@ from specshade.gl import evaluate_expression, evaluate_lobe, evaluate_lobe_vecto
 from specshade.glsl import export_lobe, glsl_arccos
 from specshade.lobes import prepare
 
+pytestmark = pytest.mark.slow  # the OpenGL driver (Mesa's llvmpipe)
+
 UNIT_ROUNDOFF = 2.0**-24
 FLUSHED = 8 * 2.0**-126
 SAFETY = 2.0
@@ -586,6 +588,12 @@ def test_qualified_export_compiles_as_glsl_es(method):
 
     for precision in ("mediump", "highp"):
         lobe = export_lobe(method, 64, precision=precision, one_minus_t="cross")
+        # Both functions are declared in the precision asked for ...
+        assert f"{precision} float spec_lobe({precision} float t)" in lobe.code
+        assert f"{precision} float spec_lobe_nh({precision} vec3 N, {precision} vec3 H)" in (
+            lobe.code
+        )
+        # ... and the driver compiles and links them as GLSL ES 3.00 (or raises).
         source = (
             "#version 300 es\nprecision highp float;\n"
             + lobe.code

@@ -38,6 +38,8 @@ from specshade.gl import gl_available
 from specshade.render import Camera, Light, Material, RenderResult, Scene, render, sphere_mesh
 from specshade.render.scene import GENERATED_SCENES, SHARED_SCENES, shared_mesh_names
 
+pytestmark = pytest.mark.slow  # the OpenGL driver (Mesa's llvmpipe)
+
 SIZE = (160, 120)
 WITHIN = 2  # 8-bit steps
 MIN_SHARE_WITHIN = 0.999

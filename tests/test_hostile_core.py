@@ -138,14 +138,31 @@ GLSL_CASES = [
 ]
 
 
-@pytest.mark.parametrize("case", GLSL_CASES, ids=[_case_id(c) for c in GLSL_CASES])
-def test_accepted_extreme_option_values_give_a_valid_lobe_in_glsl(case):
+def _glsl_options(case):
     method, option, value = case
-    options = {**COMPANIONS.get((method, option), {}), option: value}
+    return {**COMPANIONS.get((method, option), {}), option: value}
+
+
+def _refusal(case):
+    """The library's own refusal of a case at n = 64 (``prepare``'s message), or None."""
     try:
-        prepare(method, 64.0, **options)
-    except ValueError:
-        return  # refused, as checked above
+        prepare(case[0], 64.0, **_glsl_options(case))
+    except ValueError as error:
+        return str(error)
+    return None
+
+
+# Decided at collection by the library's own validation: the accepted cases are run by the
+# driver, the refused ones must be refused by the exporter too, with prepare's message.
+_GLSL_REFUSALS = [(case, _refusal(case)) for case in GLSL_CASES]
+GLSL_ACCEPTED = [case for case, refusal in _GLSL_REFUSALS if refusal is None]
+GLSL_REFUSED = [(case, refusal) for case, refusal in _GLSL_REFUSALS if refusal is not None]
+
+
+@pytest.mark.parametrize("case", GLSL_ACCEPTED, ids=[_case_id(c) for c in GLSL_ACCEPTED])
+def test_accepted_extreme_option_values_give_a_valid_lobe_in_glsl(case):
+    method = case[0]
+    options = _glsl_options(case)
     if not _gl_available():
         pytest.skip("no OpenGL here")
     from specshade.gl import evaluate_lobe
@@ -155,6 +172,16 @@ def test_accepted_extreme_option_values_give_a_valid_lobe_in_glsl(case):
     for n in (1.0, 64.0, high):
         y = evaluate_lobe(export_lobe(method, n, **options), t)
         _assert_valid_lobe(y, t, f"GLSL {method} n={n} {options}")
+
+
+@pytest.mark.parametrize("case, message", GLSL_REFUSED, ids=[_case_id(c) for c, _ in GLSL_REFUSED])
+def test_refused_extreme_option_values_are_refused_by_the_glsl_exporter(case, message):
+    method, option, _ = case
+    assert option in message, message
+    assert RANGE_WORDS.search(message), f"no range in: {message}"
+    with pytest.raises(ValueError) as refusal:
+        export_lobe(method, 64.0, **_glsl_options(case))
+    assert str(refusal.value) == message
 
 
 class TestParameterRange:

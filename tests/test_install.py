@@ -14,11 +14,12 @@ from pathlib import Path
 import pytest
 
 import specshade
+from _report_cache import seed_report_cache
 
 REPOSITORY = Path(__file__).resolve().parents[1]
 PACKAGE = REPOSITORY / "src" / "specshade"
 
-pytestmark = pytest.mark.install
+pytestmark = [pytest.mark.install, pytest.mark.slow]
 
 
 def run(argv, **kwargs) -> subprocess.CompletedProcess:
@@ -96,11 +97,16 @@ def test_the_wheel_holds_every_file_of_the_package(installed):
     assert package_files() <= names, sorted(package_files() - names)
 
 
-def test_the_installed_copy_writes_the_report_from_any_folder(installed, tmp_path):
+def test_the_installed_copy_writes_the_report_from_any_folder(
+    installed, tmp_path, report_fit_cache
+):
     _, site = installed
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
     out = tmp_path / "out"
+    # The fits, computed once per session by the sources' copy of the same code: the
+    # installed copy's fingerprint is the same, so it reads them back.
+    seed_report_cache(report_fit_cache, out)
     # PYTHONPATH comes before the editable install of the development environment.
     env = {**os.environ, "PYTHONPATH": str(site)}
     env.pop("SPECSHADE_MESHES", None)

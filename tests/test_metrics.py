@@ -196,12 +196,18 @@ def test_measure_monotonicity_against_promises():
 
 @pytest.mark.parametrize("n", SPECIAL_VALUES)
 def test_special_exponents(n):
+    if n == 1.0:
+        # The one special value in range: Schlick's t / (n - n t + t) is t = t^1 there, so
+        # every measure is the rounding error of a few float64 operations.
+        expected = dense_max(schlick(n), 0.0, 1.0)
+        assert max_absolute_error("schlick", n) == pytest.approx(expected, abs=1e-15)
+        assert measure("schlick", n)["max_abs_error"] == pytest.approx(expected, abs=1e-15)
+        expected = dense_max(schlick(n), 0.0, epicenter_low(n))
+        assert periphery("schlick", n)["max_abs_error"] == pytest.approx(expected, abs=1e-15)
+        return
     for function in (measure, periphery, max_absolute_error):
-        if n == 1.0:
+        with pytest.raises(ValueError):
             function("schlick", n)
-        else:
-            with pytest.raises(ValueError):
-                function("schlick", n)
 
 
 @pytest.mark.parametrize("epicenter", [0.0, 1.0, -1.0, np.inf, np.nan, "0.6"])

@@ -19,7 +19,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
-from conftest import METHODS, describe_failures, epicenter_low, exponent_upper_bound
+from conftest import (
+    METHODS,
+    describe_failures,
+    epicenter_low,
+    exponent_upper_bound,
+    slow_families,
+)
 from specshade import fit, get_method, specular
 from specshade.lobes import prepare
 
@@ -63,7 +69,7 @@ def peak_tolerance(method: str, n: float, **options) -> float:
     return 0.0
 
 
-@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("method", slow_families())
 @settings(deadline=None, max_examples=30)
 @given(data=st.data())
 def test_peak_is_one(method, data):
@@ -81,7 +87,7 @@ def test_peak_with_any_number_of_squarings(method, n, squarings):
     assert abs(y - 1.0) <= 2.0 ** (squarings + 1) * EPS, (n, squarings, y)
 
 
-@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("method", slow_families())
 @pytest.mark.parametrize("dtype", [np.float32, np.float64])
 @settings(deadline=None, max_examples=25)
 @given(data=st.data(), seed=SEEDS)
@@ -93,7 +99,7 @@ def test_range_is_zero_to_one(method, dtype, data, seed):
     assert not bad.any(), describe_failures(t, y, t.astype(np.float64) ** n, bad)
 
 
-@pytest.mark.parametrize("method", MONOTONE_METHODS)
+@pytest.mark.parametrize("method", slow_families(MONOTONE_METHODS))
 @settings(deadline=None, max_examples=30)
 @given(data=st.data(), seed=SEEDS)
 def test_monotone_where_promised(method, data, seed):
@@ -146,7 +152,7 @@ def assert_within_fitted_bound(method: str, n: float, seed: int, **options):
     )
 
 
-@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("method", slow_families())
 @settings(deadline=None, max_examples=25)
 @given(n=st.floats(1.0, 256.0), seed=SEEDS)
 def test_fitted_error_bound_holds_on_the_epicenter(method, n, seed):
@@ -259,7 +265,7 @@ def test_taylor_with_an_even_number_of_terms_falls_below_zero_instead():
 # Shape independence for random arrays
 
 
-@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("method", slow_families())
 @settings(deadline=None, max_examples=15)
 @given(
     t=hnp.arrays(

@@ -9,6 +9,7 @@ from html.parser import HTMLParser
 
 import pytest
 
+from _report_cache import seed_report_cache
 from specshade import method_names
 from specshade.analysis.figures import FIGURES
 from specshade.analysis.report import (
@@ -17,6 +18,8 @@ from specshade.analysis.report import (
     SectionBuilder,
     write_report,
 )
+
+pytestmark = pytest.mark.slow  # a whole report
 
 CLAIM_IDS = [f"C{i}" for i in range(1, 11)]
 
@@ -65,8 +68,9 @@ def _extra_section(context) -> Section:
 
 
 @pytest.fixture(scope="module")
-def report(tmp_path_factory):
-    out = tmp_path_factory.mktemp("report") / "nested" / "out"  # created by write_report
+def report(tmp_path_factory, report_fit_cache):
+    out = tmp_path_factory.mktemp("report") / "nested" / "out"
+    seed_report_cache(report_fit_cache, out)  # the fits, computed once per session
     calls = []
     index = write_report(
         out,

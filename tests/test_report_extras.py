@@ -15,6 +15,8 @@ from specshade.analysis.report_extras import (
 from specshade.render import compare
 from specshade.render.scene import GENERATED_SCENES
 
+pytestmark = pytest.mark.slow  # the report's renderer and benchmark sections
+
 
 def test_default_sections():
     assert [b.name for b in default_extra_sections()] == ["renders", "benchmark"]
