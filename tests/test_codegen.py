@@ -677,11 +677,16 @@ def _wgsl_run(wgpu, device, source: str, t: np.ndarray) -> np.ndarray:
             {"binding": 1, "resource": {"buffer": outputs}},
         ],
     )
+    return wgsl_dispatch(device, pipeline, group, t.size, outputs)
+
+
+def wgsl_dispatch(device, pipeline, group, size: int, outputs) -> np.ndarray:
+    """One compute pass of ``pipeline`` over ``size`` values (workgroups of 64), read back."""
     encoder = device.create_command_encoder()
     compute = encoder.begin_compute_pass()
     compute.set_pipeline(pipeline)
     compute.set_bind_group(0, group)
-    compute.dispatch_workgroups(-(-t.size // 64))
+    compute.dispatch_workgroups(-(-size // 64))
     compute.end()
     device.queue.submit([encoder.finish()])
     return np.frombuffer(device.queue.read_buffer(outputs), dtype=np.float32).copy()

@@ -35,6 +35,7 @@ from test_codegen import (
     cosines,
     toy_formula,
     wgpu_device,  # noqa: F401, F811 - a fixture
+    wgsl_dispatch,
 )
 
 # Small tables keep the constant arrays that C, HLSL and GLSL 'array' storage bake in short.
@@ -383,14 +384,7 @@ def test_runtime_wgsl_runs_on_lavapipe(wgpu_device, method, options):  # noqa: F
         layout=pipeline.get_bind_group_layout(0),
         entries=[{"binding": i, "resource": {"buffer": b}} for i, b in enumerate(buffers + [out])],
     )
-    encoder = device.create_command_encoder()
-    compute = encoder.begin_compute_pass()
-    compute.set_pipeline(pipeline)
-    compute.set_bind_group(0, group)
-    compute.dispatch_workgroups(-(-t.size // 64))
-    compute.end()
-    device.queue.submit([encoder.finish()])
-    got = np.frombuffer(device.queue.read_buffer(out), dtype=np.float32)
+    got = wgsl_dispatch(device, pipeline, group, t.size, out)
     assert got.shape == t.shape and np.isfinite(got).all()
     expected = evaluate(graph, t, n=n)
     differ = got.view(np.uint32) != expected.view(np.uint32)
