@@ -118,13 +118,7 @@ def kernel(t, out, zero, one, {names}):
 
 # A kernel kept on disk (specshade._kernel_files): the formula imported by name, and the
 # kernel compiled with cache=True, so that numba stores its machine code beside the module.
-_KERNEL_MODULE = """import numba
-
-from {module} import {name} as formula
-
-scalar = numba.njit(error_model="numpy")(formula)
-
-"""
+_KERNEL_DECORATOR = '@numba.njit(parallel=True, nogil=True, error_model="numpy", cache=True)'
 
 
 def _build_kernel(formula, arity: int, literals: dict):
@@ -136,10 +130,10 @@ def _build_kernel(formula, arity: int, literals: dict):
     values = ", ".join(str(literals[i]) if i in literals else f"a{i}" for i in range(arity))
     loop = _KERNEL_SOURCE.format(names=names, values=values)
     module = None
-    if importable_by_name(formula):
-        header = _KERNEL_MODULE.format(module=formula.__module__, name=formula.__qualname__)
-        decorator = '@numba.njit(parallel=True, nogil=True, error_model="numpy", cache=True)'
-        module = kernel_module("lobe_kernel", header + decorator + loop)
+    imported = numba_import(formula, "scalar")
+    if imported is not None:
+        source = f"import numba\n\n{imported}\n{_KERNEL_DECORATOR}{loop}"
+        module = kernel_module("lobe_kernel", source)
     if module is not None:
         return module.kernel
     # A formula that cannot be imported by name (a closure, a test's own), or no disk cache:
@@ -156,6 +150,19 @@ def importable_by_name(function) -> bool:
     module = sys.modules.get(getattr(function, "__module__", None) or "")
     name = getattr(function, "__qualname__", "")
     return module is not None and name.isidentifier() and getattr(module, name, None) is function
+
+
+def numba_import(function, name: str) -> str | None:
+    """Module text binding ``name`` to ``function`` (or the Python function a numba
+    dispatcher compiles) compiled by numba, imported by its own name; ``None`` where it
+    cannot be imported so. A generated kernel module starts with such lines."""
+    python = getattr(function, "py_func", function)
+    if not importable_by_name(python):
+        return None
+    return (
+        f"from {python.__module__} import {python.__qualname__} as _{name}\n"
+        f'{name} = numba.njit(error_model="numpy")(_{name})\n'
+    )
 
 
 def integer_literals(args: tuple) -> tuple:

@@ -292,18 +292,6 @@ shade_points = numba.njit(nogil=True, error_model="numpy", cache=True)(shade_poi
 """
 
 
-def _imported_as(function, name: str) -> str | None:
-    """A line of module text binding ``name`` to ``function`` compiled by numba, imported by
-    its own name; ``None`` where it cannot be imported so."""
-    python = getattr(function, "py_func", function)
-    if not compiled.importable_by_name(python):
-        return None
-    return (
-        f"from {python.__module__} import {python.__qualname__} as _{name}\n"
-        f'{name} = numba.njit(error_model="numpy")(_{name})\n'
-    )
-
-
 def _lobe_source(lobe_function) -> str | None:
     """Module text that defines ``lobe`` as ``lobe_function`` (a formula or a
     :func:`composite_lobe`), or ``None`` where a formula cannot be imported by name."""
@@ -311,12 +299,12 @@ def _lobe_source(lobe_function) -> str | None:
         source, functions = _COMPOSITE_SOURCES[lobe_function]
         lines = []
         for k, function in enumerate(functions):
-            line = _imported_as(function, f"f{k}")
+            line = compiled.numba_import(function, f"f{k}")
             if line is None:
                 return None
             lines.append(line)
         return "".join(lines) + source + 'lobe = numba.njit(error_model="numpy")(lobe)\n'
-    return _imported_as(lobe_function, "lobe")
+    return compiled.numba_import(lobe_function, "lobe")
 
 
 def kernels_for(lobe_function, arity: int, literals: tuple = ()):
