@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from scipy import optimize
@@ -162,11 +163,22 @@ def max_absolute_error(prepared: Prepared, n: float) -> float:
 
 
 def monotonicity_grid(n: float, epicenter: float = EPICENTER) -> np.ndarray:
-    """Cosines on which monotonicity is checked: all of [0, 1], dense where the lobe lives."""
+    """Cosines on which monotonicity is checked: all of [0, 1], dense where the lobe lives.
+
+    The same array (read-only) for the same arguments: the metrics of one method and ``n``
+    ask for it several times, and sorting its 45,000 points cost a fifth of the explorer's
+    build."""
+    return _monotonicity_grid(float(n), float(epicenter))
+
+
+@lru_cache(maxsize=256)
+def _monotonicity_grid(n: float, epicenter: float) -> np.ndarray:
     uniform = np.linspace(0.0, 1.0, 20001)
     lobe = 1.0 - np.geomspace(1e-9, 1.0, 20001) * (1.0 - 1e-6 ** (1.0 / n))
     center = np.linspace(epicenter_low(n, epicenter), 1.0, 4001)
-    return np.unique(np.concatenate([uniform, lobe, center, [0.0, 1.0]]))
+    grid = np.unique(np.concatenate([uniform, lobe, center, [0.0, 1.0]]))
+    grid.flags.writeable = False
+    return grid
 
 
 def is_monotonic(prepared: Prepared, n: float, tolerance: float = 1e-12) -> bool:
