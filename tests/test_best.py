@@ -30,7 +30,21 @@ def grid_cut_lobe(coefficients, squarings, x):
     return base ** (2**squarings)
 
 
-def independent_search(n: float, degree: int, squarings: int, criterion: str) -> float:
+def dense_jump(lobe, n: float, points: int = 2**20 + 1) -> float:
+    """How far the largest step between neighbouring values of ``lobe(t)`` (clamped to [0, 1])
+    on ``points`` even cosines passes the largest step of t^n, in output units."""
+    t = np.linspace(0.0, 1.0, points)
+    f = np.clip(lobe(t), 0.0, 1.0)
+    return float(np.max(np.abs(np.diff(f))) - np.max(np.abs(np.diff(t**n))))
+
+
+def search_lobe(coefficients, squarings):
+    """The lobe of a search result, as a function of t."""
+    return lambda t: grid_cut_lobe(coefficients, squarings, 1.0 - t[::-1])[::-1]
+
+
+def independent_search(n: float, degree: int, squarings: int, criterion: str) -> tuple:
+    """``(error, jump)``: the search's smallest error, and :func:`dense_jump` of its lobe."""
     width = 1.0 - 0.6 ** (1.0 / n)
     if criterion == "relative":
         x = width * np.linspace(0.0, 1.0, 1500)
@@ -53,20 +67,31 @@ def independent_search(n: float, degree: int, squarings: int, criterion: str) ->
         f = grid_cut_lobe(np.asarray(scaled) / width ** np.arange(1, degree + 1), squarings, x)
         return np.max(np.abs(f / y - 1.0)) if criterion == "relative" else np.max(np.abs(f - y))
 
-    result = optimize.minimize(
-        worst,
-        start,
-        method="Nelder-Mead",
-        options={"xatol": 1e-13, "fatol": 1e-16, "maxiter": 3000, "adaptive": True},
-    )
-    return float(result.fun)
+    # Restarted from its own result while that gains: a minimax is not smooth, and one run
+    # of Nelder-Mead can stall well above it.
+    result = None
+    for _ in range(4):
+        again = optimize.minimize(
+            worst,
+            start if result is None else result.x,
+            method="Nelder-Mead",
+            options={"xatol": 1e-13, "fatol": 1e-16, "maxiter": 3000, "adaptive": True},
+        )
+        if result is not None and again.fun >= result.fun * (1 - 1e-4):
+            break
+        result = again
+    coefficients = np.asarray(result.x) / width ** np.arange(1, degree + 1)
+    return float(result.fun), dense_jump(search_lobe(coefficients, squarings), n)
 
 
 def best_of_search(n: float, multiplications: int, criterion: str) -> float:
-    return min(
+    """The smallest error of the searches within the budget whose lobe does not jump (by
+    more than half an 8-bit step past t^n's own largest step)."""
+    found = [
         independent_search(n, min(4, multiplications - j), j, criterion)
         for j in range(0, multiplications)
-    )
+    ]
+    return min(error for error, jump in found if jump <= 0.5 / 255)
 
 
 def claimed_error_checks_out(result) -> None:
@@ -124,7 +149,10 @@ def test_result_reproduces_through_the_public_functions():
             result.method, 100, **{k: v for k, v in result.options.items() if k != "epicenter"}
         ).params
     )
-    assert result.considered[0]["error"] == result.error
+    # The first candidate that does not jump is chosen; the ones before it jump.
+    checked = [c for c in result.considered if c["jumps"] is not None]
+    assert checked[-1]["jumps"] is False and all(c["jumps"] for c in checked[:-1])
+    assert checked[-1]["error"] == result.error
     assert [c["error"] for c in result.considered] == sorted(c["error"] for c in result.considered)
     data = result.to_dict()
     assert data["method"] == result.method and data["operation_counts"]["fmas"] >= 0
@@ -167,3 +195,68 @@ def test_bad_budgets_are_refused(arguments, words):
 def test_bad_exponent_is_refused():
     with pytest.raises(ValueError, match="outside the supported range"):
         best(0.5, max_multiplications=4)
+
+
+def result_lobe(result):
+    """The chosen formula as a function of t, through the public API."""
+    return lambda t: specular(t, result.n, result.method, **result.options)
+
+
+@pytest.mark.parametrize(
+    "n, multiplications, criterion",
+    [
+        (37, 4, "relative"),  # a quartic cut where its base turns: a step of 48/255
+        (300, 4, "relative"),
+        (1000, 5, "relative"),
+        (8, 3, "absolute"),
+        (300, 3, "absolute"),
+        (300, 6, "relative"),
+    ],
+)
+def test_best_never_returns_a_lobe_that_jumps(n, multiplications, criterion):
+    result = best(n, max_multiplications=multiplications, criterion=criterion)
+    assert dense_jump(result_lobe(result), n) <= 0.5 / 255
+    # Where the most accurate candidate jumps, it was passed over for the next one.
+    first = result.considered[0]
+    if first["jumps"]:
+        skipped = specshade.fit(
+            first["method"], n, **{k: v for k, v in first["options"].items() if k != "epicenter"}
+        )
+        lobe = lambda t: specular(t, n, first["method"], **first["options"])  # noqa: E731
+        assert dense_jump(lobe, n) > 0.5 / 255
+        measured = (
+            skipped.max_relative_error if criterion == "relative" else skipped.max_absolute_error
+        )
+        assert measured == pytest.approx(first["error"], rel=1e-6)
+        assert first["error"] < result.error
+
+
+def test_the_quartic_that_best_passes_over_jumps_by_its_base_at_the_turn():
+    """The relative quartic of n = 37 is cut to 0 where its base turns (closed form: the
+    root of B'), so it steps there by B(x)^(2^j), computed here from its coefficients."""
+    result = best(37, max_multiplications=4)
+    skipped = result.considered[0]
+    assert skipped["jumps"] and skipped["options"]["degree"] == 4
+    params = specshade.fit("pow2-poly", 37, degree=4, squarings=0).params
+    base = np.polynomial.Polynomial([1.0, *params["coefficients"]])
+    turns = [r.real for r in base.deriv().roots() if abs(r.imag) < 1e-12 and 0 < r.real < 1]
+    x = min(turns)
+    height = base(x) ** (2 ** params["squarings"])
+    assert 40 / 255 < height < 60 / 255
+    step = specshade.analysis.largest_step("pow2-poly", 37, degree=4, squarings=0)
+    assert step["jumps"]
+    assert step["largest_step"] == pytest.approx(height, abs=2e-3)
+    assert step["at_t"] == pytest.approx(1.0 - x, abs=2e-6)
+
+
+def test_a_budget_where_every_formula_jumps_is_refused(monkeypatch):
+    from specshade.selection import best as best_module
+
+    def always_jumps(method, n, **options):
+        return {"jumps": True}
+
+    monkeypatch.setattr(best_module, "largest_step", always_jumps)
+    with pytest.raises(
+        ValueError, match=r"every lobe formula within max_multiplications = 2, .* jumps at n = 8"
+    ):
+        best(8, max_multiplications=2)

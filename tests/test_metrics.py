@@ -11,7 +11,7 @@ from scipy import optimize
 
 from conftest import METHODS, SPECIAL_VALUES, epicenter_low, exponents_for
 from specshade import fit, get_method, operation_counts
-from specshade.analysis import max_absolute_error, measure, periphery
+from specshade.analysis import largest_step, max_absolute_error, measure, periphery
 from specshade.lobes import prepare
 
 # A maximum over a dense grid, refined, against the library's grid maximum.
@@ -225,3 +225,43 @@ def test_bad_method_and_options():
         max_absolute_error("schlick", 8, squarings=2)
     with pytest.raises(ValueError):
         periphery("lut", 300)
+
+
+# --------------------------------------------------------------------------- largest_step
+
+
+@pytest.mark.parametrize("n", [1.0, 7.5, 64.0, 1024.0])
+def test_the_exact_lobe_steps_as_t_to_the_n_does(n):
+    points = 4097
+    step = largest_step("exact", n, points=points)
+    # t^n is convex and rising: its largest step is the last, from 1 - h to 1.
+    assert step["exact_step"] == pytest.approx(1.0 - (1.0 - 1.0 / (points - 1)) ** n, rel=1e-12)
+    assert step["largest_step"] == pytest.approx(step["exact_step"], rel=1e-12)
+    assert step["excess"] == 0.0 and step["jumps"] is False
+    if n > 1.0:  # at n = 1 every step is h, up to rounding
+        assert step["at_t"] == 1.0
+
+
+def test_a_continuous_method_steps_by_its_slope_at_the_peak():
+    # Schlick's t / (n - n t + t) has slope n at t = 1 and is convex: its largest step on
+    # a grid of spacing h is the last one, 1 - f(1 - h), written out here.
+    n, points = 16.0, 2049
+    h = 1.0 / (points - 1)
+    t = 1.0 - h
+    expected = 1.0 - t / (n - n * t + t)
+    step = largest_step("schlick", n, points=points)
+    assert step["largest_step"] == pytest.approx(expected, rel=1e-9)
+    assert step["jumps"] is False
+
+
+@pytest.mark.parametrize("points", [1, 0, -5, 2.5, True, "9"])
+def test_largest_step_refuses_a_grid_that_is_not_one(points):
+    with pytest.raises(ValueError, match="points must be an integer of at least 2"):
+        largest_step("exact", 8, points=points)
+
+
+def test_largest_step_refuses_what_prepare_refuses():
+    with pytest.raises(ValueError, match="valid methods are"):
+        largest_step("nope", 8)
+    with pytest.raises(ValueError, match="squarings"):
+        largest_step("pow2-schlick", 8, squarings=99)

@@ -4,6 +4,8 @@ Examples
 --------
 >>> EPICENTER, N_RANGE, TABLE_N[0], TABLE_N[-1], MAX_SQUARINGS, TABLE_MAX_SQUARINGS
 (0.6, (1.0, 1024.0), 1, 256, 10, 5)
+>>> STEP_POINTS, round(STEP_ALLOWANCE * 255, 12)
+(1048577, 0.5)
 """
 
 from __future__ import annotations
@@ -20,3 +22,8 @@ MAX_SQUARINGS = 10
 # The most squarings of the shipped tables and of the policy for j (2^5 = 32, the paper's
 # max(a) for n <= 256).
 TABLE_MAX_SQUARINGS = 5
+# Continuity: a lobe is measured on this many evenly spaced cosines of [0, 1] (2^20 + 1), and
+# jumps where two neighbours differ by more than the exact lobe's own largest step plus this
+# (half an 8-bit step).
+STEP_POINTS = 2**20 + 1
+STEP_ALLOWANCE = 0.5 / 255

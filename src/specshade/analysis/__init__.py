@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 from .inflection import inflection_ordinate, inflection_point, smallest_n_with_ordinate_at_least
-from .metrics import max_absolute_error, measure, periphery
+from .metrics import largest_step, max_absolute_error, measure, periphery
 from .opcount import operation_counts
 
 __all__ = [
     "inflection_ordinate",
     "inflection_point",
+    "largest_step",
     "max_absolute_error",
     "measure",
     "operation_counts",

@@ -20,13 +20,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..defaults import EPICENTER
+from ..defaults import EPICENTER, STEP_ALLOWANCE
+from ..fitting.family_forms import cut_height
 from ..fitting.family_tables import FAMILY_TABLE_N, table_columns, tabulated
 from ..forms.families import check_criterion_option
 from ..lobes import specular
 from ..lobes.pow2_rational import DEGREES as RATIONAL_DEGREES
 from ..selection.best import _measure
 from .measure_cache import measure_all
+from .metrics import largest_step
 from .opcount import operation_counts
 
 __all__ = [
@@ -92,10 +94,11 @@ FRONTIER_EXPONENTS = (16, 64, 256, 1024)
 
 
 def measure_candidate(method: str, n: float, options: dict) -> dict | None:
-    """The errors and operation counts of one formula: ``{"relative", "absolute",
-    "counts"}`` (errors in float64, :func:`specshade.fitting.families.measure_lobe`; counts
-    by :func:`specshade.operation_counts`), or ``None`` where the method refuses ``n`` or
-    the options.
+    """The errors, operation counts and continuity of one formula: ``{"relative",
+    "absolute", "counts", "jumps"}`` (errors in float64,
+    :func:`specshade.fitting.families.measure_lobe`; counts by
+    :func:`specshade.operation_counts`; ``jumps`` by :func:`specshade.analysis.largest_step`),
+    or ``None`` where the method refuses ``n`` or the options.
 
     Examples
     --------
@@ -105,9 +108,10 @@ def measure_candidate(method: str, n: float, options: dict) -> dict | None:
     try:
         counts = operation_counts(method, n, **options)
         relative, absolute = _measure(method, float(n), dict(options), EPICENTER)
+        jumps = largest_step(method, float(n), **options)["jumps"]
     except ValueError:
         return None
-    return {"relative": relative, "absolute": absolute, "counts": counts}
+    return {"relative": relative, "absolute": absolute, "counts": counts, "jumps": jumps}
 
 
 def extra_cost(counts: dict) -> str:
@@ -173,7 +177,10 @@ def _frontier_rows(measured, criterion, most) -> list:
         found = [
             (result[criterion], result["counts"]["multiplications"], options, result["counts"])
             for (group, task_criterion, (_, _, options)), result in measured
-            if group == index and task_criterion in (criterion, None) and result is not None
+            if group == index
+            and task_criterion in (criterion, None)
+            and result is not None
+            and not result["jumps"]  # as best() does: a lobe that jumps is never a choice
         ]
         for m in range(1, most + 1):
             within = [item for item in found if item[1] <= m]
@@ -202,7 +209,8 @@ def frontier(
     cache=None,
     jobs: int | None = 1,
 ) -> list:
-    """For each method, the smallest error of its formulas within ``m`` multiplications,
+    """For each method, the smallest error of its formulas that do not jump
+    (:func:`specshade.analysis.largest_step`) within ``m`` multiplications,
     ``m = 1..max_multiplications``: the new families (``pow2-poly``, ``pow2-rational``,
     ``spherical-gaussian``), ``pow2-linear``, ``chebyshev`` and the paper's methods.
 
@@ -293,16 +301,25 @@ def target_sweep(n_values=range(1, 1025)) -> dict:
     reached, and which degrees win how often.
 
     The best formula within the budget is at least as good as the best shipped column, so
-    these are bounds on what :func:`specshade.best` gives.
+    these are bounds on what :func:`specshade.best` gives. As there, a column whose lobe
+    jumps at its cut by more than half an 8-bit step
+    (:func:`specshade.fitting.family_forms.cut_height`) is passed over; ``passed_over``
+    counts the exponents where the most accurate column was.
     """
     budgets = {"relative": ((3, 1), (4, 0)), "absolute": ((3, 2), (4, 1), (4, 0))}
     result = {}
     for criterion, configs in budgets.items():
         worst64 = worst32 = (0.0, None)
         wins: dict = {}
+        passed_over = 0
         for n in n_values:
-            fits = [tabulated("pow2-poly", n, (d,), j, criterion) for d, j in configs]
-            fit = min(fits, key=lambda f: f.error)
+            fits = sorted(
+                (tabulated("pow2-poly", n, (d,), j, criterion) for d, j in configs),
+                key=lambda f: f.error,
+            )
+            continuous = [f for f in fits if _cut_height(f) <= STEP_ALLOWANCE]
+            passed_over += continuous[:1] != fits[:1]
+            fit = (continuous or fits)[0]
             key = f"{fit.degrees[0]}/{fit.squarings}"
             wins[key] = wins.get(key, 0) + 1
             if fit.error > worst64[0]:
@@ -321,9 +338,14 @@ def target_sweep(n_values=range(1, 1025)) -> dict:
             "float32": worst32[0],
             "float32_n": worst32[1],
             "wins": wins,
+            "passed_over": passed_over,
             "multiplications": sum(configs[0]),
         }
     return result
+
+
+def _cut_height(fit) -> float:
+    return cut_height(fit.family, fit.degrees, fit.squarings, fit.coefficients, fit.cut)
 
 
 def figure_shipped_errors():

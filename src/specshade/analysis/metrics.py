@@ -4,7 +4,9 @@ r"""Accuracy measures of a lobe method against $t^n$.
 * the maximum absolute error on all of [0, 1],
 * monotonicity on [0, 1],
 * behaviour past the epicenter (the periphery $t^n < y_e$): largest absolute error there,
-  whether the lobe rises again as $t$ falls, and where it reaches 0.
+  whether the lobe rises again as $t$ falls, and where it reaches 0,
+* continuity: the largest step between neighbouring values of the lobe on $2^{20} + 1$
+  evenly spaced cosines, against the exact lobe's own (:func:`largest_step`).
 """
 
 from __future__ import annotations
@@ -13,7 +15,7 @@ import numpy as np
 
 from .._json import jsonable
 from .._validation import validate_epicenter, validate_exponent
-from ..defaults import EPICENTER
+from ..defaults import EPICENTER, STEP_ALLOWANCE, STEP_POINTS
 from ..fitting.minimax import epicenter_low, error_extrema, is_monotonic, monotonicity_grid
 from ..lobes import get_method, prepare
 from .opcount import operation_counts
@@ -156,3 +158,62 @@ def _with_epicenter(method: str, options: dict, epicenter: float) -> dict:
     if "epicenter" in get_method(method).options:
         return {**options, "epicenter": epicenter}
     return dict(options)
+
+
+def largest_step(method: str, n, points: int = STEP_POINTS, **options) -> dict:
+    r"""The largest difference between neighbouring values of the lobe, as a picture shows it.
+
+    The lobe (float64, clamped to [0, 1] as the renderers clamp it) is evaluated on
+    ``points`` evenly spaced cosines of [0, 1]; so is $t^n$. A continuous lobe steps by
+    about as much as $t^n$ does between two neighbours (at most $n/(\text{points} - 1)$,
+    at $t = 1$); a lobe that jumps, for example one cut to 0 where its base turns, steps by
+    the height of the jump wherever the grid falls.
+
+    Parameters
+    ----------
+    method, n, **options
+        As for :func:`specshade.prepare`.
+    points : int, default 2^20 + 1
+        The number of cosines, at least 2.
+
+    Returns
+    -------
+    dict
+        ``largest_step`` (the lobe's), ``exact_step`` ($t^n$'s), ``at_t`` (the cosine at
+        the upper end of the lobe's largest step), ``excess`` (``largest_step -
+        exact_step``) and ``jumps`` (whether the excess passes half an 8-bit step,
+        :data:`specshade.defaults.STEP_ALLOWANCE`).
+
+    Raises
+    ------
+    ValueError
+        As :func:`specshade.prepare` raises it, and for fewer than 2 points.
+
+    Examples
+    --------
+    >>> step = largest_step("exact", 8, points=1025)
+    >>> step["excess"], step["jumps"], step["at_t"]
+    (0.0, False, 1.0)
+    >>> round(step["exact_step"], 6)  # 1 - (1023/1024)^8, the last step below t = 1
+    0.007786
+    """
+    n = validate_exponent(n)
+    if isinstance(points, bool) or not isinstance(points, (int, np.integer)) or points < 2:
+        raise ValueError(f"points must be an integer of at least 2, got {points!r}")
+    prepared = prepare(method, n, **options)
+    t = np.linspace(0.0, 1.0, int(points))
+    f = np.clip(_lobe(prepared, t), 0.0, 1.0)
+    steps = np.abs(np.diff(f))
+    if not np.all(np.isfinite(steps)):
+        raise ValueError(f"{method} is not finite on [0, 1] at n = {n}")
+    exact = float(np.max(np.abs(np.diff(t**n))))
+    index = int(np.argmax(steps))
+    largest = float(steps[index])
+    excess = max(largest - exact, 0.0)
+    return {
+        "largest_step": largest,
+        "exact_step": exact,
+        "at_t": float(t[index + 1]),
+        "excess": excess,
+        "jumps": bool(excess > STEP_ALLOWANCE),
+    }

@@ -111,6 +111,25 @@ def cut_point(family: str, degrees: tuple, coefficients, high: float = 1.0) -> f
     return min(candidates) if candidates else _NO_CUT
 
 
+def cut_height(family, degrees, squarings, coefficients, cut) -> float:
+    r"""How far the lobe falls at its cut: $\max(B(x_c), 0)^{2^j}$ just before the cut
+    $x_c$, 0 where there is none in $[0, 1]$. A cut at a zero of the base falls by 0 (the
+    lobe is continuous); a cut where the base turns falls by what is left of the lobe there,
+    a jump that a picture shows as a hard edge.
+
+    Examples
+    --------
+    >>> cut_height("pow2-poly", (1,), 0, (-4.0,), 0.25)  # 1 - 4x meets 0 at its cut
+    0.0
+    >>> cut_height("pow2-poly", (2,), 0, (-2.0, 2.0), 0.5)  # 1 - 2x + 2x^2 turns at 1/2
+    0.5
+    """
+    if cut > 1.0:
+        return 0.0
+    b, _ = _base_and_gradient(family, tuple(degrees), tuple(coefficients), np.array([cut]))
+    return float(max(b[0], 0.0) ** (2**squarings))
+
+
 def family_lobe(family, degrees, squarings, coefficients, cut, x):
     """The lobe $B(x)^{2^j}$, 0 from ``cut`` on, in float64 (the fitter's model)."""
     x = np.asarray(x, dtype=float)
@@ -183,15 +202,22 @@ def measure_lobe(lobe, n, criterion: str = "relative", epicenter: float = EPICEN
     if not np.all(np.isfinite(e)):
         return math.inf
     best = float(np.max(e))
-    order = np.argsort(e)[::-1][:8]
+    # Every local maximum of the grid's error, largest first: a minimax fit's extrema are
+    # all nearly as large, and the grid may sample any of them lowest.
+    peaks = np.flatnonzero(
+        np.concatenate([[True], e[1:] >= e[:-1]]) & np.concatenate([e[:-1] >= e[1:], [True]])
+    )
+    order = peaks[np.argsort(e[peaks])[::-1][:16]]
     for i in order:
         low, high = sorted((t[max(i - 1, 0)], t[min(i + 1, t.size - 1)]))
         if high > low:
+            # Searched in s = (t - low) / (high - low) in [0, 1]: the bounded search stops at
+            # sqrt(eps) times |x|, which for t near 1 is wider than the whole bracket.
             result = optimize.minimize_scalar(
-                lambda v: -float(error(np.array([v]))[0]),
-                bounds=(low, high),
+                lambda s, low=low, width=high - low: -float(error(np.array([low + s * width]))[0]),
+                bounds=(0.0, 1.0),
                 method="bounded",
-                options={"xatol": 1e-15 + 1e-13 * (high - low)},
+                options={"xatol": 1e-13},
             )
             best = max(best, -float(result.fun))
     return best

@@ -78,14 +78,17 @@ def _refine(prepared, n, sign, t_grid, values, index):
     high = t_grid[max(index - 1, 0)]
     best_t, best = float(t_grid[index]), float(sign * values[index])
     if high > low:
+        # Searched in s = (t - low) / (high - low): the bounded search stops at sqrt(eps)
+        # times |x|, which for t near 1 is wider than the bracket itself.
+        width = high - low
         result = optimize.minimize_scalar(
-            lambda x: -sign * float(relative_error(prepared, n, x)),
-            bounds=(low, high),
+            lambda s: -sign * float(relative_error(prepared, n, low + s * width)),
+            bounds=(0.0, 1.0),
             method="bounded",
-            options={"xatol": 1e-14 * max(high - low, 1e-300) + 1e-16},
+            options={"xatol": 1e-13},
         )
         if -result.fun > best:
-            best_t, best = float(result.x), float(-result.fun)
+            best_t, best = float(low + result.x * width), float(-result.fun)
     return max(best, 0.0) + 0.0, best_t  # + 0.0 turns -0.0 into 0.0
 
 

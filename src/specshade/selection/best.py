@@ -26,6 +26,7 @@ from functools import cache
 import numpy as np
 
 from .._validation import short_repr, validate_epicenter, validate_exponent
+from ..analysis.metrics import largest_step
 from ..analysis.opcount import operation_counts
 from ..codegen import fuse_multiply_add, trace_method
 from ..defaults import EPICENTER
@@ -227,18 +228,27 @@ def best(
     epicenter
         The epicenter's lower bound $y_e$, in [1e-10, 1).
 
+    The candidates are ranked by their error under ``criterion``, then by multiplications
+    and by all operations; the first whose lobe does not jump is chosen. A lobe jumps where
+    two neighbouring values of it on $2^{20} + 1$ even cosines differ by more than $t^n$'s
+    own largest step plus half an 8-bit step (:func:`specshade.analysis.largest_step`): a
+    fitted base cut to 0 where it turns, not where it meets 0, draws a hard-edged disc
+    instead of a highlight. The most accurate relative quartic (four multiplications) jumps
+    for most ``n``; four multiplications then take the cubic with one squaring.
+
     Returns
     -------
     BestResult
         ``method``, ``options``, ``params``, ``max_relative_error`` (on the epicenter),
         ``max_absolute_error`` (on [0, 1]), ``operation_counts`` (with ``fmas``) and the
-        candidates ``considered``.
+        candidates ``considered``, most accurate first, each with ``jumps`` (``True`` or
+        ``False`` where it was checked, ``None`` past the chosen one).
 
     Raises
     ------
     ValueError
-        For an invalid ``n``, budget, criterion or epicenter, and where no formula fits the
-        budget (it names the cheapest one).
+        For an invalid ``n``, budget, criterion or epicenter, where no formula fits the
+        budget (it names the cheapest one), and where every one that fits jumps.
 
     Examples
     --------
@@ -254,35 +264,32 @@ def best(
     s = _check_budget("max_transcendentals", max_transcendentals)
     criterion = check_criterion_option(criterion)
     epicenter = validate_epicenter(epicenter)
-    scored = []
-    for method, options in candidates(m, d, s, criterion, epicenter):
-        counts = operation_counts(method, n, **options)
-        if (
-            counts["multiplications"] > m
-            or counts["divisions"] > d
-            or counts["transcendentals"] > s
-        ):
-            continue
-        relative, absolute = _measure(method, n, options, epicenter)
-        error = relative if criterion == "relative" else absolute
-        total = sum(counts.values())
-        scored.append(
-            (error, counts["multiplications"], total, method, options, counts, relative, absolute)
-        )
+    scored = _scored(n, (m, d, s), criterion, epicenter)
     if not scored:
         raise ValueError(
             f"no lobe formula fits max_multiplications = {m}, max_divisions = {d}, "
             f"max_transcendentals = {s}: the cheapest are pow2-poly of degree 1 (one "
             "multiplication) and exact (one transcendental)"
         )
-    scored.sort(key=lambda item: item[:3])
-    error, _, _, method, options, counts, relative, absolute = scored[0]
+    jumps = _first_continuous(scored, n)
+    if jumps[-1]:
+        raise ValueError(
+            f"every lobe formula within max_multiplications = {m}, max_divisions = {d}, "
+            f"max_transcendentals = {s} jumps at n = {n}"
+        )
+    error, _, _, method, options, counts, relative, absolute = scored[len(jumps) - 1]
 
     prepared = prepare(method, n, **options)
     counts = dict(counts, fmas=fused_multiply_adds(method, n, **options))
     considered = [
-        {"method": item[3], "options": dict(item[4]), "error": item[0], "multiplications": item[1]}
-        for item in scored
+        {
+            "method": item[3],
+            "options": dict(item[4]),
+            "error": item[0],
+            "multiplications": item[1],
+            "jumps": jumps[position] if position < len(jumps) else None,
+        }
+        for position, item in enumerate(scored)
     ]
 
     return BestResult(
@@ -298,6 +305,40 @@ def best(
         counts,
         considered,
     )
+
+
+def _scored(n: float, budget: tuple, criterion: str, epicenter: float) -> list:
+    """``(error, multiplications, operations, method, options, counts, relative,
+    absolute)`` of every candidate within ``budget`` (multiplications, divisions,
+    transcendentals), most accurate first."""
+    m, d, s = budget
+    scored = []
+    for method, options in candidates(m, d, s, criterion, epicenter):
+        counts = operation_counts(method, n, **options)
+        if (
+            counts["multiplications"] > m
+            or counts["divisions"] > d
+            or counts["transcendentals"] > s
+        ):
+            continue
+        relative, absolute = _measure(method, n, options, epicenter)
+        error = relative if criterion == "relative" else absolute
+        total = sum(counts.values())
+        scored.append(
+            (error, counts["multiplications"], total, method, options, counts, relative, absolute)
+        )
+    return sorted(scored, key=lambda item: item[:3])
+
+
+def _first_continuous(scored: list, n: float) -> list[bool]:
+    """Whether each candidate jumps, in order, up to the first that does not: a lobe that
+    jumps (a base cut to 0 where it turns) draws a hard edge and is never chosen."""
+    jumps = []
+    for item in scored:
+        jumps.append(largest_step(item[3], n, **item[4])["jumps"])
+        if not jumps[-1]:
+            break
+    return jumps
 
 
 def best_choice(
