@@ -265,3 +265,25 @@ def test_largest_step_refuses_what_prepare_refuses():
         largest_step("nope", 8)
     with pytest.raises(ValueError, match="squarings"):
         largest_step("pow2-schlick", 8, squarings=99)
+
+
+@pytest.mark.parametrize("n", [8, 37, 300, 1000])
+def test_the_cut_height_of_a_shipped_column_says_what_the_dense_step_says(n):
+    """``target_sweep`` passes over columns by the closed form ``cut_height``, ``best`` by
+    ``largest_step`` on 2^20 + 1 cosines: both call the same columns jumps."""
+    from specshade.defaults import STEP_ALLOWANCE
+    from specshade.fitting.family_forms import cut_height
+    from specshade.fitting.family_tables import table_columns, tabulated
+
+    verdicts = []
+    for family, degrees, squarings, criterion in table_columns():
+        if family != "pow2-poly":
+            continue
+        fit = tabulated(family, n, degrees, squarings, criterion)
+        height = cut_height(family, degrees, squarings, fit.coefficients, fit.cut)
+        step = largest_step(family, n, degree=degrees[0], squarings=squarings, criterion=criterion)
+        assert (height > STEP_ALLOWANCE) == step["jumps"], (degrees, squarings, criterion)
+        if step["jumps"]:  # the jump is the lobe's height at the cut
+            assert step["largest_step"] == pytest.approx(height, abs=2e-3)
+        verdicts.append(step["jumps"])
+    assert any(verdicts) and not all(verdicts)  # both kinds occur among the columns

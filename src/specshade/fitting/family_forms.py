@@ -211,13 +211,28 @@ def measure_lobe(lobe, n, criterion: str = "relative", epicenter: float = EPICEN
     for i in order:
         low, high = sorted((t[max(i - 1, 0)], t[min(i + 1, t.size - 1)]))
         if high > low:
-            # Searched in s = (t - low) / (high - low) in [0, 1]: the bounded search stops at
-            # sqrt(eps) times |x|, which for t near 1 is wider than the whole bracket.
-            result = optimize.minimize_scalar(
-                lambda s, low=low, width=high - low: -float(error(np.array([low + s * width]))[0]),
-                bounds=(0.0, 1.0),
-                method="bounded",
-                options={"xatol": 1e-13},
-            )
-            best = max(best, -float(result.fun))
+            _, value = bracket_maximum(lambda v: float(error(np.array([v]))[0]), low, high)
+            best = max(best, value)
     return best
+
+
+def bracket_maximum(function, low: float, high: float) -> tuple[float, float]:
+    r"""``(x, function(x))`` at the largest value of a scalar function on ``[low, high]``,
+    found by a bounded search in $s = (x - low) / (high - low) \in [0, 1]$: in $x$ itself
+    the search stops at $\sqrt{\epsilon}\,|x|$, which for a cosine near 1 is wider than
+    the bracket.
+
+    Examples
+    --------
+    >>> x, value = bracket_maximum(lambda x: -(x - 0.9999999) ** 2, 0.99999, 1.0)
+    >>> round(x, 12), value
+    (0.9999999, -0.0)
+    """
+    width = high - low
+    result = optimize.minimize_scalar(
+        lambda s: -function(low + s * width),
+        bounds=(0.0, 1.0),
+        method="bounded",
+        options={"xatol": 1e-13},
+    )
+    return float(low + result.x * width), -float(result.fun)

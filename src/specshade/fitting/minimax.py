@@ -24,7 +24,7 @@ from scipy import optimize
 
 from ..defaults import EPICENTER
 from ..forms.base import Prepared
-from .family_forms import measure_lobe
+from .family_forms import bracket_maximum, measure_lobe
 
 GRID_POINTS = 2049
 
@@ -78,17 +78,11 @@ def _refine(prepared, n, sign, t_grid, values, index):
     high = t_grid[max(index - 1, 0)]
     best_t, best = float(t_grid[index]), float(sign * values[index])
     if high > low:
-        # Searched in s = (t - low) / (high - low): the bounded search stops at sqrt(eps)
-        # times |x|, which for t near 1 is wider than the bracket itself.
-        width = high - low
-        result = optimize.minimize_scalar(
-            lambda s: -sign * float(relative_error(prepared, n, low + s * width)),
-            bounds=(0.0, 1.0),
-            method="bounded",
-            options={"xatol": 1e-13},
+        t, value = bracket_maximum(
+            lambda x: sign * float(relative_error(prepared, n, x)), float(low), float(high)
         )
-        if -result.fun > best:
-            best_t, best = float(low + result.x * width), float(-result.fun)
+        if value > best:
+            best_t, best = t, value
     return max(best, 0.0) + 0.0, best_t  # + 0.0 turns -0.0 into 0.0
 
 
