@@ -21,9 +21,11 @@ from specshade.analysis.lossless import (
     lossless_comparison,
     mesh_masks,
     share_off,
+    worst_case_scene,
 )
 from specshade.gl import gl_available
 from specshade.render import load_scene, render
+from specshade.selection.best import best_choice
 
 pytestmark = pytest.mark.slow  # the frontier fits and the lossless pictures
 
@@ -217,6 +219,34 @@ def test_the_fixed_column_differs_on_the_first_sphere_only(spheres_fixed):
     assert counts[0] > 0
     assert counts[1:] == [0, 0, 0, 0]  # n = 4: the lobe is exact there
     assert sum(counts) == sum(spheres_fixed["column_counts"])
+
+
+def test_the_worst_case_draws_the_highlight_alone_on_black():
+    scene = load_scene("spheres")
+    worst = worst_case_scene(scene)
+    assert tuple(worst.ambient) == (0.0, 0.0, 0.0)
+    for mesh, original in zip(worst.meshes, scene.meshes, strict=True):
+        assert tuple(mesh.material.diffuse) == (0.0, 0.0, 0.0) and mesh.material.k_s == 1.0
+        assert mesh.material.exponent == original.material.exponent
+    # With the exact lobe, a pixel lit only by the highlight: where the half-vector cosine
+    # of every light is at most 0 nothing is left, so most of each sphere is black, and the
+    # brightest pixels are the highlights' centres at k_s = 1.
+    image = render(worst, "exact", None, size=SPHERES_SIZE).linear
+    lit = render(scene, "exact", None, size=SPHERES_SIZE).linear
+    assert np.count_nonzero(image.max(axis=-1) > 0.0) < np.count_nonzero(lit.max(axis=-1) > 0.0)
+    assert image.max() > 0.9
+
+
+@pytest.mark.parametrize("scene, size", [("spheres", SPHERES_SIZE), ("teapot", (240, 180))])
+def test_six_multiplications_leave_no_pixel_off_by_more_than_one_step_on_black(scene, size):
+    """The budget the report may call lossless on screen: counted here on the two pictures
+    themselves."""
+    choose = best_choice(max_multiplications=6, criterion="absolute")
+    result = lossless_comparison(scene, size, choose, worst_case=True)
+    approximation, exact = result["approximation"].srgb8, result["exact"].srgb8
+    steps = np.abs(approximation.astype(np.int16) - exact.astype(np.int16)).max(axis=2)
+    assert result["pixels_off"] == np.count_nonzero(steps > 1) == 0
+    assert result["share"] == _independent_share(approximation, exact)
 
 
 def test_share_off_and_steps_of_small_images():

@@ -103,6 +103,7 @@ def test_every_referenced_file_exists(report):
     images = report["parser"].images
     beyond = ["beyond_paper.png", "beyond_frontier.png"]
     beyond += ["lossless_teapot.png", "lossless_spheres.png"]
+    beyond += ["lossless_teapot_black.png", "lossless_spheres_black.png"]
     assert sorted(images) == sorted([spec.filename for spec in FIGURES] + beyond)
     for name in images:
         assert (out / name).stat().st_size > 5000, name
@@ -192,12 +193,27 @@ def test_beyond_the_paper_has_the_frontier_of_both_criteria(report):
 def test_beyond_the_paper_pictures_at_the_lossless_budget(report):
     rows = json.loads((report["out"] / "lossless.json").read_text(encoding="utf-8"))
     best_rows = [row for row in rows if row["lobe"] == "best per exponent"]
-    assert sorted(row["scene"] for row in best_rows) == ["spheres", "teapot"]
+    assert sorted((row["scene"], row["worst_case"]) for row in best_rows) == [
+        ("spheres", False),
+        ("spheres", True),
+        ("teapot", False),
+        ("teapot", True),
+    ]
     for row in best_rows:
-        assert row["share"] == 0.0
+        if not row["worst_case"]:
+            assert row["share"] == 0.0 and row["pixels_off"] == 0
     (fixed,) = [row for row in rows if row["lobe"] != "best per exponent"]
     assert fixed["mesh_counts"][0] > 0 and fixed["mesh_counts"][1] == 0
-    assert "Pictures at the lossless budget" in report["page"]
+    assert "Pictures at five multiplications" in report["page"]
+    # The page calls the budget lossless on screen only where the worst case shows it.
+    off = sum(row["pixels_off"] for row in best_rows if row["worst_case"])
+    if off:
+        assert f"There {off} pixels are off by more than one step" in report["page"]
+        assert "not lossless on screen" in report["page"]
+    else:
+        assert "lossless on these pictures" in report["page"]
+    for name in ("lossless_teapot_black.png", "lossless_spheres_black.png"):
+        assert (report["out"] / name).stat().st_size > 0
 
 
 def test_beyond_the_paper_measures_the_drivers_pow(report):

@@ -8,6 +8,8 @@ report (:mod:`specshade.analysis.measure_cache`), so that a second build reads t
 
 from __future__ import annotations
 
+import itertools
+
 from ..defaults import EPICENTER
 from ..fitting.family_tables import tabulated
 from .driver_pow import DRIVER_BUDGETS, driver_comparison
@@ -103,38 +105,53 @@ def frontier_part(context, jobs=None) -> str:
 
 
 def lossless_part(context) -> str:
-    """The teapot and the spheres at the lossless budget, with the share of pixels off."""
+    """The teapot and the spheres at five multiplications, as drawn and with the highlight
+    alone on black, with the pixels off."""
     from .figures import save_figure
 
-    rows, data, figures = [], [], []
-    for scene, size in LOSSLESS_SCENES:
-        result = lossless_comparison(scene, size)
-        figure, _ = figure_lossless(result, f"{scene}, {size[0]}x{size[1]}")
-        name = f"lossless_{scene}.png"
+    rows, data, figures, worst = [], [], [], []
+    for (scene, size), worst_case in itertools.product(LOSSLESS_SCENES, (False, True)):
+        result = lossless_comparison(scene, size, worst_case=worst_case)
+        suffix = "_black" if worst_case else ""
+        where = ", highlight alone on black" if worst_case else ""
+        figure, _ = figure_lossless(result, f"{scene}{where}, {size[0]}x{size[1]}")
+        name = f"lossless_{scene}{suffix}.png"
         save_figure(figure, context.out_dir / name)
         figures.append(
-            f'<figure><img src="{name}" alt="{_e(scene)} at the lossless budget"></figure>'
+            f'<figure><img src="{name}" alt="{_e(scene)}{where} at five multiplications"></figure>'
         )
         lobes = "; ".join(
             f"n = {n:g}: {_formula(lobe)}"
             for n, lobe in dict(zip(result["exponents"], result["lobes"], strict=True)).items()
         )
-        rows.append(_lossless_row(f"{scene}, best formula per exponent", size, result, lobes))
-        data.append(_lossless_data(scene, "best per exponent", result))
+        rows.append(
+            _lossless_row(f"{scene}{where}, best formula per exponent", size, result, lobes)
+        )
+        data.append(
+            {**_lossless_data(scene, "best per exponent", result), "worst_case": worst_case}
+        )
+        if worst_case:
+            worst.append(result)
     fixed = lossless_comparison("spheres", (640, 160), "pow2-poly", criterion="absolute")
     rows.append(
         _lossless_row("spheres, one column for all", (640, 160), fixed, "pow2-poly (d = 3, j = 2)")
     )
-    data.append(_lossless_data("spheres", "pow2-poly degree 3, j = 2", fixed))
+    data.append(
+        {**_lossless_data("spheres", "pow2-poly degree 3, j = 2", fixed), "worst_case": False}
+    )
     context.write_json("lossless.json", data)
     context.advance("beyond the paper: lossless pictures")
     return (
-        "<h3>Pictures at the lossless budget</h3>"
+        "<h3>Pictures at five multiplications</h3>"
         "<p>At most five multiplications, no division, absolute criterion: each material "
         'takes the formula <code>best(n, max_multiplications=5, criterion="absolute")</code> '
         "picks for its own exponent (the renderer's lobe choice, "
         "<code>specshade.selection.best.best_choice</code>), against the exact lobe; Phong "
-        "shading, default camera and lights, 8-bit sRGB values.</p>"
+        "shading, default camera and lights, 8-bit sRGB values. The worst case draws the "
+        "highlight alone (black materials, <i>k<sub>s</sub></i> = 1, no ambient), where "
+        "the sRGB encoding, steep near black, shows what a diffuse colour hides. "
+        + _worst_case_verdict(worst)
+        + "</p>"
         + _table(
             ["picture", "size", "formulas", "pixels off by > 1/255", "largest step", "per mesh"],
             rows,
@@ -142,6 +159,19 @@ def lossless_part(context) -> str:
         + _spheres_note(fixed)
         + "".join(figures)
         + '<p>Data: <a href="lossless.json">lossless.json</a>.</p>'
+    )
+
+
+def _worst_case_verdict(results: list) -> str:
+    """Whether the worst-case pictures show five multiplications lossless, in words."""
+    off = [r["pixels_off"] for r in results]
+    if not any(off):
+        return "There no pixel is off by more than one step: lossless on these pictures."
+    largest = max(r["largest_step"] for r in results)
+    return (
+        f"There {sum(off)} pixels are off by more than one step, by up to {largest}: five "
+        "multiplications are within half a step of the lobe in linear values, but not "
+        "lossless on screen."
     )
 
 
@@ -163,7 +193,8 @@ def _lossless_row(label, size, result, lobes) -> list:
 
 
 def _lossless_data(scene, lobe, result) -> dict:
-    keys = ("share", "largest_step", "max_difference", "lobes", "exponents", "mesh_shares")
+    keys = ("share", "pixels_off", "largest_step", "max_difference", "lobes", "exponents")
+    keys += ("mesh_shares",)
     extra = ("mesh_pixels", "mesh_counts", "column_counts")
     return {"scene": scene, "lobe": lobe, **{k: result[k] for k in keys + extra if k in result}}
 

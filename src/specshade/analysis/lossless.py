@@ -1,10 +1,13 @@
-r"""Pictures at the lossless budget: each lobe the best formula for its own exponent.
+r"""Pictures at five multiplications: each lobe the best formula for its own exponent.
 
 The budget is five multiplications, no division and no transcendental, under the absolute
-criterion, where every integer $n \le 1024$ has a formula within 0.12/255 of $t^n$. A
-picture drawn with :func:`specshade.selection.best.best_choice`'s formula for each material's
-exponent is compared with the exact lobe's on 8-bit sRGB values: the share of pixels whose
-largest channel differs by more than one step (:func:`share_off`) should be 0.
+criterion, where every integer $n \le 1024$ has a formula within 0.12/255 of $t^n$ in
+linear values. A picture drawn with :func:`specshade.selection.best.best_choice`'s formula
+for each material's exponent is compared with the exact lobe's on 8-bit sRGB values: the
+share of pixels whose largest channel differs by more than one step (:func:`share_off`).
+The worst case (:func:`worst_case_scene`) draws the highlight alone, on black: there sRGB's
+encoding, steep near 0, shows what a diffuse colour hides, and a budget is lossless on
+screen only where that picture has no pixel off by more than one step.
 
 :func:`sphere_shares` splits a picture's differing pixels by the mesh they lie on, each
 mesh's pixels found by drawing it alone with the same camera and lights: that is how the
@@ -17,7 +20,7 @@ import dataclasses
 
 import numpy as np
 
-from ..render import load_scene, render
+from ..render import Material, load_scene, render
 from ..selection.best import best_choice
 
 __all__ = [
@@ -28,6 +31,7 @@ __all__ = [
     "mesh_masks",
     "share_off",
     "sphere_shares",
+    "worst_case_scene",
 ]
 
 LOSSLESS_MULTIPLICATIONS = 5  # and no division, no transcendental; absolute criterion
@@ -80,7 +84,24 @@ def sphere_shares(image, reference, masks) -> list[float]:
     return [share_off(image, reference, mask) for mask in masks]
 
 
-def lossless_comparison(scene_name: str, size, method=None, n: float = 64.0, **options) -> dict:
+def worst_case_scene(scene):
+    """``scene`` with the highlight alone: every material black (no diffuse colour) with
+    ``k_s = 1``, and no ambient light; exponents, lights, camera and labels kept."""
+    meshes = tuple(
+        dataclasses.replace(
+            mesh,
+            material=dataclasses.replace(
+                mesh.material or Material(), diffuse=(0.0, 0.0, 0.0), k_s=1.0
+            ),
+        )
+        for mesh in scene.meshes
+    )
+    return dataclasses.replace(scene, meshes=meshes, ambient=(0.0, 0.0, 0.0))
+
+
+def lossless_comparison(
+    scene_name: str, size, method=None, n: float = 64.0, worst_case: bool = False, **options
+) -> dict:
     """One scene drawn with ``method`` (by default the best formula of each material's own
     exponent within :data:`LOSSLESS_MULTIPLICATIONS`, absolute criterion) beside the exact lobe.
 
@@ -95,16 +116,21 @@ def lossless_comparison(scene_name: str, size, method=None, n: float = 64.0, **o
         ``best_choice(max_multiplications=5, criterion="absolute")``.
     n
         The exponent of materials without their own.
+    worst_case
+        Draw :func:`worst_case_scene` of the scene: the highlight alone, on black.
 
     Returns
     -------
     dict
         ``approximation`` and ``exact`` (:class:`~specshade.render.RenderResult`), ``share``
-        (of pixels off by more than 1/255), ``largest_step``, ``max_difference`` (linear),
+        and ``pixels_off`` (the share and the count of pixels off by more than 1/255),
+        ``largest_step``, ``max_difference`` (linear),
         ``lobes`` and ``exponents`` (per material), and ``mesh_shares`` (per mesh) where the
         scene has more than one mesh.
     """
     scene = load_scene(scene_name)
+    if worst_case:
+        scene = worst_case_scene(scene)
     camera = scene.framed_camera(size[0] / size[1])
     lights = scene.scene_lights(camera)
     views = {"size": size, "camera": camera, "lights": lights}
@@ -116,6 +142,9 @@ def lossless_comparison(scene_name: str, size, method=None, n: float = 64.0, **o
         "approximation": approximation,
         "exact": exact,
         "share": share_off(approximation.srgb8, exact.srgb8),
+        "pixels_off": int(
+            np.count_nonzero(difference_steps(approximation.srgb8, exact.srgb8) > 1)
+        ),
         "largest_step": int(difference_steps(approximation.srgb8, exact.srgb8).max()),
         "max_difference": float(np.abs(approximation.linear - exact.linear).max()),
         "lobes": approximation.info["lobes"],
