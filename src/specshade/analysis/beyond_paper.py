@@ -194,8 +194,7 @@ def _lossless_row(label, size, result, lobes) -> list:
 
 def _lossless_data(scene, lobe, result) -> dict:
     keys = ("share", "pixels_off", "largest_step", "max_difference", "lobes", "exponents")
-    keys += ("mesh_shares",)
-    extra = ("mesh_pixels", "mesh_counts", "column_counts")
+    extra = ("mesh_shares", "mesh_pixels", "mesh_counts", "column_counts")
     return {"scene": scene, "lobe": lobe, **{k: result[k] for k in keys + extra if k in result}}
 
 
