@@ -16,7 +16,7 @@ PYTEST := -m pytest -n 2 -q
 # Line and branch coverage of src/specshade; the floor (fail_under) is in pyproject.toml.
 COVERAGE := --cov=specshade --cov-branch --cov-report=term:skip-covered --cov-report=xml
 
-.PHONY: report test test-fast test-latest coverage lint lock tables bench clean node_modules
+.PHONY: report test test-fast test-latest coverage lint lock mutation tables bench clean node_modules
 
 $(BIN)/specshade: pyproject.toml $(LOCK)
 	$(PYTHON) -m venv $(VENV)
@@ -43,6 +43,12 @@ lint: $(BIN)/specshade
 	$(BIN)/ruff check src tests
 	$(BIN)/ruff format --check src tests
 	$(BIN)/mypy
+
+# Mutation testing of forms/ by mutmut, as configured in pyproject.toml ([tool.mutmut]); its
+# working copy is mutants/. Not part of CI: about 15 minutes on two cores.
+mutation: $(BIN)/specshade
+	NUMBA_DISABLE_JIT=1 SPECSHADE_CACHE_DIR= $(BIN)/mutmut run --max-children 2
+	$(BIN)/mutmut results
 
 # Early warning, not a gate: the newest releases inside pyproject.toml's ranges, in a venv of
 # their own, through the lint and the whole suite. What it installed is printed first.
@@ -74,4 +80,4 @@ tables: $(BIN)/specshade
 	$(BIN)/specshade tables
 
 clean:
-	rm -rf $(REPORT_DIR) .pytest_cache node_modules $(LATEST) coverage.xml .coverage
+	rm -rf $(REPORT_DIR) .pytest_cache node_modules $(LATEST) coverage.xml .coverage mutants
