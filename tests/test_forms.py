@@ -31,4 +31,5 @@ def test_arccos_cephes_takes_the_caller_s_one_minus_x_above_one_half():
 def test_the_squaring_floor_squared_j_times_is_float32_s_smallest_normal(squarings):
     floor = squaring_floor(squarings)
     assert 0.0 < floor < 1.0
-    assert floor ** (2**squarings) == pytest.approx(float(np.finfo(np.float32).tiny), rel=1e-12)
+    tiny = float(np.finfo(np.float32).tiny)  # 2^-126
+    assert floor ** (2**squarings) == pytest.approx(tiny, rel=1e-12, abs=0.0)
