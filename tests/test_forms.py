@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from specshade.forms.primitives import arccos_cephes, squaring_floor
+from specshade.forms.primitives import arccos_cephes, interpolated_row, squaring_floor
 
 
 @pytest.mark.parametrize("dtype", [np.float32, np.float64])
@@ -33,3 +33,19 @@ def test_the_squaring_floor_squared_j_times_is_float32_s_smallest_normal(squarin
     assert 0.0 < floor < 1.0
     tiny = float(np.finfo(np.float32).tiny)  # 2^-126
     assert floor ** (2**squarings) == pytest.approx(tiny, rel=1e-12, abs=0.0)
+
+
+@pytest.mark.parametrize("first_n", [1.0, 3.0])
+def test_interpolated_row_is_numpy_s_linear_interpolation_of_each_column(first_n):
+    rng = np.random.default_rng(7)
+    table = rng.uniform(-5.0, 5.0, size=(6, 3)).astype(np.float32)
+    table.flags.writeable = False
+    exponents = first_n + np.arange(6, dtype=np.float64)
+    n = np.concatenate([exponents, first_n + rng.uniform(0.0, 5.0, 40)]).astype(np.float32)
+    row = interpolated_row(table, n, first_n)
+    assert len(row) == 3
+    for k in range(3):
+        expected = np.interp(n.astype(np.float64), exponents, table[:, k].astype(np.float64))
+        np.testing.assert_allclose(
+            np.asarray(row[k], dtype=np.float64), expected, rtol=0, atol=4e-6
+        )
