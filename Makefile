@@ -45,7 +45,7 @@ lint: $(BIN)/specshade
 	$(BIN)/mypy
 
 # Mutation testing of forms/ by mutmut, as configured in pyproject.toml ([tool.mutmut]); its
-# working copy is mutants/. Not part of CI: about 15 minutes on two cores.
+# working copy is mutants/. Not part of CI: 7 minutes on two cores.
 mutation: $(BIN)/specshade
 	NUMBA_DISABLE_JIT=1 SPECSHADE_CACHE_DIR= $(BIN)/mutmut run --max-children 2
 	$(BIN)/mutmut results
