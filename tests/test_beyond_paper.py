@@ -237,6 +237,12 @@ def test_the_worst_case_draws_the_highlight_alone_on_black():
     assert image.max() > 0.9
 
 
+@pytest.mark.parametrize("bad", ["spheres", None, 3])
+def test_the_worst_case_takes_a_scene_only(bad):
+    with pytest.raises(ValueError, match="worst_case_scene takes a Scene, got"):
+        worst_case_scene(bad)
+
+
 @pytest.mark.parametrize("scene, size", [("spheres", SPHERES_SIZE), ("teapot", (240, 180))])
 def test_six_multiplications_leave_no_pixel_off_by_more_than_one_step_on_black(scene, size):
     """The budget the report may call lossless on screen: counted here on the two pictures

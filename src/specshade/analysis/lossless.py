@@ -20,7 +20,7 @@ import dataclasses
 
 import numpy as np
 
-from ..render import Material, load_scene, render
+from ..render import Material, Scene, load_scene, render
 from ..selection.best import best_choice
 
 __all__ = [
@@ -86,7 +86,15 @@ def sphere_shares(image, reference, masks) -> list[float]:
 
 def worst_case_scene(scene):
     """``scene`` with the highlight alone: every material black (no diffuse colour) with
-    ``k_s = 1``, and no ambient light; exponents, lights, camera and labels kept."""
+    ``k_s = 1``, and no ambient light; exponents, lights, camera and labels kept.
+
+    Raises
+    ------
+    ValueError
+        Where ``scene`` is not a :class:`~specshade.render.Scene`.
+    """
+    if not isinstance(scene, Scene):
+        raise ValueError(f"worst_case_scene takes a Scene, got {type(scene).__name__}")
     meshes = tuple(
         dataclasses.replace(
             mesh,
