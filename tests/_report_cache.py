@@ -19,14 +19,16 @@ from filelock import FileLock
 
 from specshade.analysis.beyond_paper import CACHE_FOLDER
 from specshade.analysis.driver_pow import driver_comparison
-from specshade.analysis.frontier import frontier_grid
+from specshade.analysis.frontier import frontier_grid, pareto_fronts
+from specshade.analysis.lossless import worst_case_sweep
 
 _DONE = "complete"
 
 
 @pytest.fixture(scope="session")
 def report_fit_cache(tmp_path_factory, worker_id) -> Path:
-    """A folder holding ``frontier.json`` and ``driver_pow.json`` as a report writes them."""
+    """A folder holding ``frontier.json``, ``sweep.json`` and ``driver_pow.json`` as a
+    report writes them."""
     root = tmp_path_factory.getbasetemp()
     if worker_id != "master":  # the workers' folders share one parent
         root = root.parent
@@ -35,6 +37,8 @@ def report_fit_cache(tmp_path_factory, worker_id) -> Path:
         if not (folder / _DONE).exists():
             folder.mkdir(exist_ok=True)
             frontier_grid(cache=folder / "frontier.json")
+            pareto_fronts(cache=folder / "frontier.json")
+            worst_case_sweep(cache=folder / "sweep.json")
             driver_comparison(cache=folder / "driver_pow.json")
             (folder / _DONE).write_text("", encoding="utf-8")
     return folder

@@ -15,8 +15,8 @@ from scipy import optimize
 import specshade
 from specshade import best, operation_counts, specular
 
-RELATIVE_TARGET = 0.0005 / 100  # 0.0005 %, at four multiplications
-ABSOLUTE_TARGET = 0.5 / 255  # 8-bit lossless, at five multiplications
+ABSOLUTE_TARGET = 0.5 / 255  # 8-bit lossless in linear values, at five multiplications
+BOUND = 1.0 / 255  # the relative criterion's default bound on all of [0, 1]
 
 
 def grid_cut_lobe(coefficients, squarings, x):
@@ -43,8 +43,12 @@ def search_lobe(coefficients, squarings):
     return lambda t: grid_cut_lobe(coefficients, squarings, 1.0 - t[::-1])[::-1]
 
 
-def independent_search(n: float, degree: int, squarings: int, criterion: str) -> tuple:
-    """``(error, jump)``: the search's smallest error, and :func:`dense_jump` of its lobe."""
+def independent_search(
+    n: float, degree: int, squarings: int, criterion: str, bound: float | None = None
+) -> tuple:
+    """``(error, jump)``: the search's smallest error, and :func:`dense_jump` of its lobe;
+    under the relative criterion with a ``bound``, a lobe whose absolute error on [0, 1]
+    passes it is penalized (``error`` is then ``inf`` where the search ends outside it)."""
     width = 1.0 - 0.6 ** (1.0 / n)
     if criterion == "relative":
         x = width * np.linspace(0.0, 1.0, 1500)
@@ -58,14 +62,24 @@ def independent_search(n: float, degree: int, squarings: int, criterion: str) ->
             )
         )
     y = (1.0 - x) ** n
+    whole = np.unique(np.concatenate([np.linspace(0.0, 1.0, 3000), x]))
+    whole_y = (1.0 - whole) ** n
     alpha, term, start = n / 2**squarings, 1.0, []
     for k in range(1, degree + 1):
         term *= -(alpha - k + 1) / k
         start.append(term * width**k)  # in the scaled variable x / width
 
+    def over_bound(scaled):
+        coefficients = np.asarray(scaled) / width ** np.arange(1, degree + 1)
+        f = grid_cut_lobe(coefficients, squarings, whole)
+        return max(float(np.max(np.abs(f - whole_y))) - bound, 0.0)
+
     def worst(scaled):
         f = grid_cut_lobe(np.asarray(scaled) / width ** np.arange(1, degree + 1), squarings, x)
-        return np.max(np.abs(f / y - 1.0)) if criterion == "relative" else np.max(np.abs(f - y))
+        if criterion != "relative":
+            return np.max(np.abs(f - y))
+        error = np.max(np.abs(f / y - 1.0))
+        return error if bound is None else error + 1e3 * over_bound(scaled)
 
     # Restarted from its own result while that gains: a minimax is not smooth, and one run
     # of Nelder-Mead can stall well above it.
@@ -81,14 +95,16 @@ def independent_search(n: float, degree: int, squarings: int, criterion: str) ->
             break
         result = again
     coefficients = np.asarray(result.x) / width ** np.arange(1, degree + 1)
-    return float(result.fun), dense_jump(search_lobe(coefficients, squarings), n)
+    outside = bound is not None and criterion == "relative" and over_bound(result.x) > 1e-9
+    error = np.inf if outside else float(result.fun)
+    return error, dense_jump(search_lobe(coefficients, squarings), n)
 
 
-def best_of_search(n: float, multiplications: int, criterion: str) -> float:
+def best_of_search(n: float, multiplications: int, criterion: str, bound=None) -> float:
     """The smallest error of the searches within the budget whose lobe does not jump (by
     more than half an 8-bit step past t^n's own largest step)."""
     found = [
-        independent_search(n, min(4, multiplications - j), j, criterion)
+        independent_search(n, min(4, multiplications - j), j, criterion, bound)
         for j in range(0, multiplications)
     ]
     return min(error for error, jump in found if jump <= 0.5 / 255)
@@ -110,15 +126,16 @@ def claimed_error_checks_out(result) -> None:
 
 
 @pytest.mark.parametrize("n", [1, 5, 333, 1024])
-def test_four_multiplications_reach_the_relative_target(n):
+def test_four_multiplications_match_an_independent_bounded_search(n):
+    """Relative error on the epicenter, |f - t^n| <= 1/255 on all of [0, 1], no jump: the
+    formula best chooses is at least as accurate as a penalized Nelder-Mead search."""
     result = best(n, max_multiplications=4)
     counts = result.operation_counts
     assert counts["multiplications"] <= 4 and counts["divisions"] == 0
     assert counts["transcendentals"] == 0
-    search = best_of_search(float(n), 4, "relative")
-    assert search <= RELATIVE_TARGET  # the target is reachable, found independently
+    assert result.max_absolute_error <= BOUND * (1 + 1e-4)
+    search = best_of_search(float(n), 4, "relative", BOUND)
     assert result.max_relative_error <= search * (1 + 1e-3) + 1e-12
-    assert result.max_relative_error <= RELATIVE_TARGET
     claimed_error_checks_out(result)
 
 
@@ -231,22 +248,21 @@ def test_best_never_returns_a_lobe_that_jumps(n, multiplications, criterion):
         assert first["error"] < result.error
 
 
-def test_the_quartic_that_best_passes_over_jumps_by_its_base_at_the_turn():
-    """The relative quartic of n = 37 is cut to 0 where its base turns (closed form: the
-    root of B'), so it steps there by B(x)^(2^j), computed here from its coefficients."""
-    result = best(37, max_multiplications=4)
-    skipped = result.considered[0]
-    assert skipped["jumps"] and skipped["options"]["degree"] == 4
-    params = specshade.fit("pow2-poly", 37, degree=4, squarings=0).params
+def test_the_relative_quartic_is_held_continuous_where_it_once_jumped():
+    """Unbounded, the relative quartic of n = 37 was cut where its base turned, 48/255 high.
+    Now its base (from its coefficients, roots found here) meets 0 or turns at most a
+    quarter step high before the cut, and the lobe does not jump."""
+    params = specshade.fit("pow2-poly", 37, degree=4, squarings=0, max_absolute_error=None).params
     base = np.polynomial.Polynomial([1.0, *params["coefficients"]])
-    turns = [r.real for r in base.deriv().roots() if abs(r.imag) < 1e-12 and 0 < r.real < 1]
-    x = min(turns)
-    height = base(x) ** (2 ** params["squarings"])
-    assert 40 / 255 < height < 60 / 255
-    step = specshade.analysis.largest_step("pow2-poly", 37, degree=4, squarings=0)
-    assert step["jumps"]
-    assert step["largest_step"] == pytest.approx(height, abs=2e-3)
-    assert step["at_t"] == pytest.approx(1.0 - x, abs=2e-6)
+    candidates = [*base.roots(), *base.deriv().roots()]
+    ends = [r.real for r in candidates if abs(r.imag) < 1e-9 and 0 < r.real <= 1]
+    x = min(ends)
+    assert params["cut"] == pytest.approx(x, rel=1e-9)
+    assert max(base(x), 0.0) ** (2 ** params["squarings"]) <= 0.25 / 255 + 1e-12
+    step = specshade.analysis.largest_step(
+        "pow2-poly", 37, degree=4, squarings=0, max_absolute_error=None
+    )
+    assert not step["jumps"]
 
 
 def test_a_budget_where_every_formula_jumps_is_refused(monkeypatch):

@@ -308,3 +308,75 @@ def test_without_gl_the_comparison_says_so(monkeypatch):
     assert row["driver"] is None
     assert row["formulas"][0]["closer"] is None
     assert row["formulas"][0]["float32_error"] < 1e-6
+
+
+# --- The worst case at every budget, and the Pareto front ------------------------------------
+
+
+def test_the_worst_case_sweep_counts_pixels_on_the_pictures_themselves():
+    """Two budgets of one criterion on a small spheres row: each row's pixels off is counted
+    here again from a picture drawn with the formulas the row names."""
+    from specshade.analysis.lossless import lossless_budgets, worst_case_sweep
+
+    size = (320, 80)
+    rows = worst_case_sweep(scenes=(("spheres", size),), criteria=("display",), budgets=(4, 6))
+    assert [(r["criterion"], r["multiplications"]) for r in rows] == [
+        ("display", 4),
+        ("display", 6),
+    ]
+    scene = worst_case_scene(load_scene("spheres"))
+    camera = scene.framed_camera(size[0] / size[1])
+    views = {"size": size, "camera": camera, "lights": scene.scene_lights(camera)}
+    exact = render(scene, "exact", 64.0, **views).srgb8.astype(np.int16)
+    for row in rows:
+        lobes = {lobe["n"]: (lobe["method"], lobe["options"]) for lobe in row["lobes"]}
+        assert sorted(lobes) == [1.0, 4.0, 16.0, 64.0, 256.0]
+        for n, (method, options) in lobes.items():
+            chosen = best(n, max_multiplications=row["multiplications"], criterion="display")
+            assert (chosen.method, chosen.options) == (method, options)
+        image = render(scene, lambda n: lobes[float(n)], 64.0, **views).srgb8.astype(np.int16)
+        steps = np.abs(image - exact).max(axis=2)
+        assert row["pixels_off"] == int(np.count_nonzero(steps > 1))
+        assert row["largest_step"] == int(steps.max())
+    expected = 6 if rows[1]["pixels_off"] == 0 else None
+    if rows[0]["pixels_off"] == 0 and expected == 6:
+        expected = 4
+    assert lossless_budgets(rows) == {"display": expected}
+
+
+def test_the_pareto_front_keeps_exactly_the_unbeaten_points():
+    from specshade.analysis.frontier import pareto_front
+
+    rng = np.random.default_rng(7)
+    points = [
+        {"relative": float(a), "absolute": float(b), "display": float(c)}
+        for a, b, c in rng.integers(0, 6, size=(60, 3))
+    ]
+    front = pareto_front(points)
+    keys = ("relative", "absolute", "display")
+
+    def beats(q, p):
+        return all(q[k] <= p[k] for k in keys) and any(q[k] < p[k] for k in keys)
+
+    unbeaten = [p for p in points if not any(beats(q, p) for q in points)]
+    distinct = {tuple(p[k] for k in keys) for p in unbeaten}
+    assert {tuple(p[k] for k in keys) for p in front} == distinct
+    assert len(front) == len(distinct)  # each tie kept once
+
+
+def test_best_takes_a_point_of_the_pareto_front():
+    """At n = 64 and five multiplications, each criterion's choice is not beaten on all
+    three figures by any formula of the frontier's."""
+    from specshade.analysis.frontier import FIGURES, pareto_fronts
+
+    (front,) = [f for f in pareto_fronts((64,), (5,)) if f["multiplications"] == 5]
+    for criterion in ("relative", "absolute", "display"):
+        result = best(64, max_multiplications=5, criterion=criterion)
+        mine = {
+            "relative": result.max_relative_error,
+            "absolute": result.max_absolute_error,
+            "display": result.max_display_error,
+        }
+        for point in front["front"]:
+            strictly = [point[k] < mine[k] * (1 - 1e-6) for k in FIGURES]
+            assert not (all(point[k] <= mine[k] * (1 + 1e-6) for k in FIGURES) and any(strictly))

@@ -58,11 +58,59 @@ def test_best_json_holds_the_result_and_compiling_code(tmp_path):
         (["--n", "2000", "--max-mul", "4"], "outside the supported range"),
         (["--n", "64", "--max-mul", "-3"], "max_multiplications = -3"),
         (["--n", "64", "--max-mul", "4", "--epicenter", "2"], "epicenter = 2.0 is outside"),
+        (["--n", "64", "--max-mul", "4", "--max-abs", "0"], "--max-abs 0: give a number in"),
+        (["--n", "64", "--max-mul", "4", "--max-abs", "x/255"], "--max-abs x/255"),
+        (["--n", "64", "--max-mul", "4", "--max-abs", "1/0"], "--max-abs 1/0"),
+        (["--n", "64", "--max-mul", "4", "--max-abs", "nan"], "--max-abs nan"),
+        (
+            ["--n", "300", "--max-mul", "1", "--max-abs", "0.1/255"],
+            "smallest bound one meets is",
+        ),
     ],
 )
 def test_best_bad_arguments_give_one_line(arguments, words):
     status, _, stderr = run_main("best", *arguments)
     assert words in assert_one_line_error(status, stderr)
+
+
+def test_best_takes_the_bound_and_the_display_criterion():
+    out = invoke("best", "--n", "300", "--max-mul", "4", "--max-abs", "4/255").stdout
+    result = specshade.best(300, max_multiplications=4, max_absolute_error=4 / 255)
+    assert f"{255 * result.max_absolute_error:.4g}/255 on [0, 1] (held to 4/255)" in out
+    assert f"{100 * result.max_relative_error:.4g} %" in out
+    data = json.loads(
+        invoke("best", "--n", "64", "--max-mul", "6", "--criterion", "display", "--json").stdout
+    )
+    chosen = specshade.best(64, max_multiplications=6, criterion="display")
+    assert data["criterion"] == "display" and data["bound"] is None
+    assert data["max_display_error"] == pytest.approx(chosen.max_display_error, rel=1e-12)
+    assert (
+        f"display     {chosen.max_display_error:.3g} sRGB steps"
+        in invoke("best", "--n", "64", "--max-mul", "6", "--criterion", "display").stdout
+    )
+
+
+def test_fit_takes_the_bound():
+    out = invoke("fit", "--method", "pow2-poly", "--n", "300", "--max-abs", "none").stdout
+    assert "held to" not in out
+    out = invoke("fit", "--method", "pow2-poly", "--n", "300").stdout
+    assert "held to" in out and "|f - t**n| <= 1/255" in out
+    status, _, stderr = run_main(
+        "fit", "--method", "pow2-poly", "--n", "300", "--option", "max_absolute_error=0.1"
+    )
+    assert "give the bound as --max-abs E" in assert_one_line_error(status, stderr)
+    status, _, stderr = run_main(
+        "fit",
+        "--method",
+        "pow2-poly",
+        "--n",
+        "300",
+        "--option",
+        "degree=4",
+        "--option",
+        "squarings=0",
+    )
+    assert "smallest bound it meets is" in assert_one_line_error(status, stderr)
 
 
 def test_tables_families_regenerates_a_short_file(tmp_path):
@@ -87,8 +135,57 @@ def test_tables_families_regenerates_a_short_file(tmp_path):
         (["--families", "--n-max", "3"], "short of n = 1024"),
         (["--families", "--jobs", "0", "--n-max", "1", "--out", "x.json"], "--jobs 0"),
         (["--n-max", "300", "--out", "x.json"], "--n-max 300"),
+        (["--scheduler", "tcp://127.0.0.1:9"], "--scheduler runs the family tables"),
     ],
 )
 def test_tables_families_bad_arguments(arguments, words):
     status, _, stderr = run_main("tables", *arguments)
     assert words in assert_one_line_error(status, stderr)
+
+
+@pytest.mark.slow
+def test_sigterm_stops_the_workers_of_a_parallel_fit(tmp_path):
+    """SIGTERM to ``tables --families --jobs 2`` ends it as Ctrl-C does: status 143, one
+    line, no file, and no worker process left computing."""
+    import os
+    import signal
+    import sys
+    import time
+
+    import psutil
+
+    out = tmp_path / "families.json"
+    process = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "specshade",
+            "tables",
+            "--families",
+            "--n-max",
+            "300",
+            "--jobs",
+            "2",
+            "--out",
+            str(out),
+        ],
+        stderr=subprocess.PIPE,
+        text=True,
+        env={**os.environ, "PYTHONWARNINGS": "ignore"},
+    )
+    parent = psutil.Process(process.pid)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
+        busy = [c for c in parent.children(recursive=True) if "loky" in " ".join(c.cmdline())]
+        if len(busy) >= 2:
+            break
+        time.sleep(0.2)
+    assert len(busy) >= 2, "the workers never started"
+    time.sleep(1.0)
+    process.send_signal(signal.SIGTERM)
+    _, stderr = process.communicate(timeout=60)
+    assert process.returncode == 143
+    assert "specshade: error: terminated" in stderr and "Traceback" not in stderr
+    gone, alive = psutil.wait_procs(busy, timeout=30)
+    assert not alive, f"workers left: {[p.pid for p in alive]}"
+    assert not out.exists()

@@ -57,12 +57,15 @@ def test_records_promise_monotone_lobes(method):
 @pytest.mark.parametrize("n", [1.0, 7.5, 256.0])
 def test_pow2_poly_is_its_printed_formula(n):
     t = np.linspace(0.0, 1.0, 401)
-    params = specshade.fit("pow2-poly", n, degree=2, squarings=2).params
+    params = specshade.fit("pow2-poly", n, degree=2, squarings=2, max_absolute_error=None).params
     expected = [
         float(mp_lobe(params["coefficients"], 2, params["cut"], mpmath.mpf(1) - x)) for x in t
     ]
     np.testing.assert_allclose(
-        specular(t, n, "pow2-poly", degree=2, squarings=2), expected, rtol=1e-12, atol=1e-300
+        specular(t, n, "pow2-poly", degree=2, squarings=2, max_absolute_error=None),
+        expected,
+        rtol=1e-12,
+        atol=1e-300,
     )
 
 
@@ -178,7 +181,7 @@ def test_fit_family_refuses_bad_arguments():
 @pytest.mark.parametrize("n", [3.0, 37.5, 1000.0])
 @pytest.mark.parametrize("squarings", [0, 3])
 def test_degree_one_matches_the_brent_fit_of_pow2_linear(n, squarings):
-    fit = fit_family("pow2-poly", n, (1,), squarings, "relative")
+    fit = fit_family("pow2-poly", n, (1,), squarings, "relative", bound=None)
     linear = specshade.fit("pow2-linear", n, squarings=squarings)
     assert -fit.coefficients[0] == pytest.approx(linear.params["k"], rel=1e-8)
     assert fit.error == pytest.approx(linear.max_relative_error, rel=1e-7)
@@ -204,7 +207,7 @@ def _closed_form_gaussian_error(n: float) -> float:
 @pytest.mark.parametrize("n", [2.0, 64.0, 777.0])
 def test_spherical_gaussian_matches_its_closed_form(n):
     error, rate = _closed_form_gaussian_error(n)
-    fit = fit_family("spherical-gaussian", n, (), 0, "relative")
+    fit = fit_family("spherical-gaussian", n, (), 0, "relative", bound=None)
     assert fit.coefficients[0] == pytest.approx(rate, rel=1e-7)
     assert fit.error == pytest.approx(error, rel=1e-6)
 
@@ -227,7 +230,7 @@ def test_spherical_gaussian_absolute_matches_a_brute_force_search():
 @pytest.mark.parametrize(("degree", "squarings"), [(2, 2), (3, 1), (4, 0)])
 def test_relative_fits_equioscillate(degree, squarings):
     n = 256.0
-    fit = fit_family("pow2-poly", n, (degree,), squarings, "relative")
+    fit = fit_family("pow2-poly", n, (degree,), squarings, "relative", bound=None)
     errors = mp_signed_errors(fit.coefficients, squarings, fit.cut, n)
     size = np.abs(errors)
     peaks = [
@@ -242,7 +245,7 @@ def test_relative_fits_equioscillate(degree, squarings):
 
 def test_rational_fit_beats_schlick_and_cannot_be_polished():
     n = 256.0
-    fit = fit_family("pow2-rational", n, (1, 1), 5, "relative")
+    fit = fit_family("pow2-rational", n, (1, 1), 5, "relative", bound=None)
     schlick = specshade.fit("pow2-schlick", n, squarings=5)
     assert fit.error < schlick.max_relative_error / 100
     width = 1 - 0.6 ** (1 / n)

@@ -94,7 +94,10 @@ def nelder_mead_search(family, degrees, squarings, criterion, n, coefficients):
     (in x), searching on a grid of its own and measured on one of two million cosines (a
     coarse grid brackets the jump at the cut loosely, and a search on it exploits that).
     The base is cut from its first zero or rise on, as the lobes are; a rational's
-    denominator is held at or above 1e-3 on [0, 1], as the fitter holds it."""
+    denominator is held at or above 1e-3 on [0, 1], as the fitter holds it. The rules the
+    fitter keeps are penalties here: a lobe that falls by more than a quarter of an 8-bit
+    step where it is cut, and (relative) an absolute error over one step on [0, 1], score
+    infinity."""
     width = 1 - 0.6 ** (1 / n)
     powers = np.concatenate([width ** np.arange(1, d + 1) for d in degrees])
     polyval = np.polynomial.polynomial.polyval
@@ -117,11 +120,32 @@ def nelder_mead_search(family, degrees, squarings, criterion, n, coefficients):
             base = polyval(x, np.concatenate([[1.0], c]))
         bad = (base <= 0) | (np.diff(base, append=-np.inf) > 0)
         if bad.any():
+            cut = int(np.argmax(bad))
+            if max(base[cut], 0.0) ** (2**squarings) > 0.25 / 255:
+                return np.inf  # the lobe would jump at its cut
             base = base.copy()
-            base[np.argmax(bad) :] = 0.0
+            base[cut:] = 0.0
         f = base ** (2**squarings)
         y = (1 - x) ** n
-        return np.max(np.abs(f / y - 1)) if criterion == "relative" else np.max(np.abs(f - y))
+        if criterion != "relative":
+            return np.max(np.abs(f - y))
+        if worst_absolute(scaled, whole) > 1 / 255:
+            return np.inf
+        return np.max(np.abs(f / y - 1))
+
+    live = (1 - 1e-7 ** (1 / n)) * np.linspace(0, 1, 6000) ** 2
+    whole = np.unique(np.concatenate([np.linspace(0, 1, 2000), live]))
+
+    def worst_absolute(scaled, x):
+        return nelder_mead_error(scaled, x, "absolute")
+
+    def nelder_mead_error(scaled, x, kind):
+        nonlocal criterion
+        saved, criterion = criterion, kind
+        try:
+            return worst(scaled, x)
+        finally:
+            criterion = saved
 
     coarse = grid(4000)
     found = optimize.minimize(
@@ -220,3 +244,39 @@ def test_a_fit_between_rows_is_as_good_as_its_neighbours(column, n):
         tabulated(family, k, degrees, squarings, criterion) for k in (int(n), int(n) + 1)
     ]
     assert fit.error <= 1.02 * max(entry.error for entry in neighbours)
+
+
+# --------------------------------------------------------------------------- a Dask cluster
+
+
+def test_a_dask_cluster_fits_the_same_columns_bit_for_bit():
+    """Two workers of a LocalCluster on loopback against this process: the same floats."""
+    from distributed import LocalCluster
+
+    from specshade.fitting.family_tables import generate_family_tables
+
+    columns = [("pow2-poly", (2,), 1, "absolute"), ("spherical-gaussian", (), 0, "relative")]
+    local = generate_family_tables(range(1, 5), n_jobs=1, columns=columns)
+    with LocalCluster(
+        n_workers=2, threads_per_worker=1, host="127.0.0.1", dashboard_address=None
+    ) as cluster:
+        remote = generate_family_tables(
+            range(1, 5), columns=columns, scheduler=cluster.scheduler_address
+        )
+        workers = len(cluster.scheduler_info["workers"])
+    assert workers == 2
+    assert json.dumps(remote, sort_keys=True) == json.dumps(local, sort_keys=True)
+    assert len(remote["columns"]) == 2 and remote["n"] == [1, 2, 3, 4]
+
+
+def test_an_unreachable_scheduler_is_a_clear_error():
+    from specshade.fitting.family_tables import generate_family_tables
+
+    with pytest.raises(
+        ValueError, match=r"cannot reach the Dask scheduler at 'tcp://127.0.0.1:9'"
+    ):
+        generate_family_tables(
+            range(1, 3),
+            columns=[("spherical-gaussian", (), 0, "relative")],
+            scheduler="tcp://127.0.0.1:9",
+        )

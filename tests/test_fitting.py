@@ -162,18 +162,28 @@ def test_equioscillation(method, n, options):
 
 
 @pytest.mark.parametrize("method", METHODS)
+def unbounded(method: str) -> dict:
+    """The option that lifts the relative criterion's bound, for the methods that take it:
+    these tests look at the epicenter alone, at every n."""
+    return (
+        {"max_absolute_error": None} if "max_absolute_error" in get_method(method).options else {}
+    )
+
+
 def test_argmax_lies_in_the_epicenter(method):
     for n in exponents_for(method, (2.0, 37.5, 64.0, 256.0, 1000.0)):
-        result = fit(method, n)
+        result = fit(method, n, max_absolute_error=None)
         if result.max_relative_error == 0:
             # No error to place: then the lobe is t^n itself on the epicenter.
             t = np.linspace(epicenter_low(n), 1.0, 1001)
-            np.testing.assert_allclose(specular(t, n, method), t**n, rtol=1e-15, atol=0.0)
+            np.testing.assert_allclose(
+                specular(t, n, method, **unbounded(method)), t**n, rtol=1e-15, atol=0.0
+            )
             continue
         assert epicenter_low(n) <= result.argmax_t <= 1.0
         assert result.argmax_theta == pytest.approx(math.acos(result.argmax_t), rel=1e-15)
         # The error is reached there.
-        y = specular(result.argmax_t, n, method)
+        y = specular(result.argmax_t, n, method, **unbounded(method))
         reached = abs(y / result.argmax_t**n - 1)
         assert reached == pytest.approx(result.max_relative_error, rel=MEASURED, abs=1e-15)
 
@@ -207,7 +217,7 @@ def test_taylor_is_not_monotonic(n):
 @pytest.mark.parametrize("method", [m for m in METHODS if get_method(m).monotonic])
 def test_monotonic_where_promised(method):
     for n in exponents_for(method):
-        assert fit(method, n).monotonic, (method, n)
+        assert fit(method, n, max_absolute_error=None).monotonic, (method, n)
 
 
 def test_chebyshev_is_not_monotonic_for_large_n():
@@ -282,6 +292,8 @@ def test_result_record():
         "max_absolute_error",
         "monotonic",
         "options",
+        "bound",
+        "max_display_error",
     }
     record["params"]["k"] = -1.0
     assert fit("pow2-schlick", 64, squarings=3).params["k"] > 0
@@ -318,7 +330,7 @@ def test_fit_refuses_bad_arguments(n, epicenter, method, options):
 @pytest.mark.parametrize("n", [-1.0, 0.0, 1.0, np.inf, -np.inf, np.nan])
 def test_fit_on_special_exponents(method, n):
     if n == 1.0:
-        assert fit(method, n).max_relative_error < 0.4
+        assert fit(method, n, max_absolute_error=None).max_relative_error < 0.4
     else:
         with pytest.raises(ValueError):
             fit(method, n)

@@ -173,13 +173,26 @@ def test_beyond_the_paper_section_states_the_shipped_fits(report):
         assert row["spherical_gaussian_error"] > 0.0
 
 
-def test_beyond_the_paper_has_the_frontier_of_both_criteria(report):
-    from specshade.analysis.frontier import FAMILY_GROUPS
+def test_beyond_the_paper_has_the_frontier_of_three_criteria_and_the_pareto_fronts(report):
+    from specshade.analysis.frontier import FAMILY_GROUPS, FIGURES
 
-    panels = json.loads((report["out"] / "frontier.json").read_text(encoding="utf-8"))
+    data = json.loads((report["out"] / "frontier.json").read_text(encoding="utf-8"))
+    panels = data["panels"]
     assert sorted((p["criterion"], p["n"]) for p in panels) == sorted(
-        (c, n) for c in ("relative", "absolute") for n in (16, 64, 256, 1024)
+        (c, n) for c in ("relative", "absolute", "display") for n in (16, 64, 256, 1024)
     )
+    # No point of a front is beaten on all three figures by another of the same budget.
+    for front in data["pareto"]:
+        points = front["front"]
+        assert points
+        for p in points:
+            for q in points:
+                if q is not p:
+                    assert not all(q[k] <= p[k] for k in FIGURES) or all(
+                        q[k] == p[k] for k in FIGURES
+                    )
+    assert (report["out"] / "beyond_pareto.png").stat().st_size > 0
+    assert "The trade-off between the three figures" in report["page"]
     for panel in panels:
         methods = {row["method"] for row in panel["rows"]}
         expected = {group[1] for group in FAMILY_GROUPS}
@@ -191,7 +204,8 @@ def test_beyond_the_paper_has_the_frontier_of_both_criteria(report):
 
 
 def test_beyond_the_paper_pictures_at_the_lossless_budget(report):
-    rows = json.loads((report["out"] / "lossless.json").read_text(encoding="utf-8"))
+    data = json.loads((report["out"] / "lossless.json").read_text(encoding="utf-8"))
+    rows = data["pictures"]
     best_rows = [row for row in rows if row["lobe"] == "best per exponent"]
     assert sorted((row["scene"], row["worst_case"]) for row in best_rows) == [
         ("spheres", False),
@@ -214,6 +228,26 @@ def test_beyond_the_paper_pictures_at_the_lossless_budget(report):
         assert "lossless on these pictures" in report["page"]
     for name in ("lossless_teapot_black.png", "lossless_spheres_black.png"):
         assert (report["out"] / name).stat().st_size > 0
+
+
+def test_the_worst_case_sweep_names_each_criterions_lossless_budget(report):
+    from specshade.analysis.lossless import lossless_budgets
+
+    sweep = json.loads((report["out"] / "lossless.json").read_text(encoding="utf-8"))[
+        "worst_case_sweep"
+    ]
+    assert {(r["scene"], r["criterion"], r["multiplications"]) for r in sweep} == {
+        (s, c, m)
+        for s in ("teapot", "spheres")
+        for c in ("relative", "absolute", "display")
+        for m in range(3, 9)
+    }
+    assert "The worst case at every budget" in report["page"]
+    for criterion, m in lossless_budgets(sweep).items():
+        words = f"<code>{criterion}</code>: " + (
+            f"from {m} multiplications" if m is not None else "at no budget up to 8"
+        )
+        assert words in report["page"]
 
 
 def test_beyond_the_paper_measures_the_drivers_pow(report):

@@ -6,6 +6,8 @@ Examples
 (0.6, (1.0, 1024.0), 1, 256, 10, 5)
 >>> STEP_POINTS, round(STEP_ALLOWANCE * 255, 12)
 (1048577, 0.5)
+>>> round(CUT_HEIGHT * 255, 12), round(MAX_ABSOLUTE_ERROR * 255, 12)
+(0.25, 1.0)
 """
 
 from __future__ import annotations
@@ -27,3 +29,9 @@ TABLE_MAX_SQUARINGS = 5
 # (half an 8-bit step).
 STEP_POINTS = 2**20 + 1
 STEP_ALLOWANCE = 0.5 / 255
+# A fitted base may be cut to 0 where it turns only where its power has fallen to this (a
+# quarter of an 8-bit step, half the allowance above): elsewhere it is held decreasing until
+# it meets 0, so the lobe cannot jump.
+CUT_HEIGHT = 0.25 / 255
+# The relative criterion's bound on all of [0, 1]: |f - t^n| <= this (one 8-bit step).
+MAX_ABSOLUTE_ERROR = 1.0 / 255

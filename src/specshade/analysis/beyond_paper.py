@@ -14,15 +14,25 @@ from ..defaults import EPICENTER
 from ..fitting.family_tables import tabulated
 from .driver_pow import DRIVER_BUDGETS, driver_comparison
 from .frontier import (
+    FRONTIER_CRITERIA,
     FRONTIER_EXPONENTS,
     FRONTIER_MULTIPLICATIONS,
     best_per_budget,
-    extra_cost,
     figure_family_frontier,
+    figure_pareto,
     figure_shipped_errors,
     frontier_grid,
+    pareto_fronts,
 )
-from .lossless import LOSSLESS_SCENES, figure_lossless, lossless_comparison
+from .lossless import (
+    LOSSLESS_SCENES,
+    SWEEP_BUDGETS,
+    SWEEP_CRITERIA,
+    figure_lossless,
+    lossless_budgets,
+    lossless_comparison,
+    worst_case_sweep,
+)
 from .report_parts import Section, _e, _table
 
 __all__ = ["BEYOND_PAPER_STEPS", "build_beyond_paper"]
@@ -52,55 +62,90 @@ def _formula(row: dict) -> str:
     return f"{row['method']}" + (f" ({options})" if options else "")
 
 
+def _display(e: float) -> str:
+    return f"{e:.3g} steps"
+
+
+_SHOWN = {"relative": _relative, "absolute": _absolute, "display": _display}
+
+
 def frontier_part(context, jobs=None) -> str:
-    """The frontier figure (both criteria, four exponents) and the best formula per budget."""
+    """The frontier figure (three criteria, four exponents), the best formula per budget
+    and the Pareto fronts of the three figures."""
     from .figures import save_figure
 
     cache = context.out_dir / CACHE_FOLDER / "frontier.json"
     grid = frontier_grid(cache=cache, jobs=jobs)
+    fronts = pareto_fronts(cache=cache, jobs=jobs)
     figure, _ = figure_family_frontier(grid)
     save_figure(figure, context.out_dir / "beyond_frontier.png")
+    figure, _ = figure_pareto(fronts)
+    save_figure(figure, context.out_dir / "beyond_pareto.png")
     context.write_json(
         "frontier.json",
-        [{"criterion": c, "n": n, "rows": rows} for (c, n), rows in grid.items()],
+        {
+            "panels": [{"criterion": c, "n": n, "rows": rows} for (c, n), rows in grid.items()],
+            "pareto": fronts,
+        },
     )
     table_rows = []
     for n in FRONTIER_EXPONENTS:
-        plain = {c: best_per_budget(grid[(c, n)]) for c in ("relative", "absolute")}
-        extra = {c: best_per_budget(grid[(c, n)], True) for c in ("relative", "absolute")}
+        plain = {c: best_per_budget(grid[(c, n)]) for c in FRONTIER_CRITERIA}
         for m in range(1, FRONTIER_MULTIPLICATIONS + 1):
             cells = [str(n), str(m)]
-            for criterion, shown in (("relative", _relative), ("absolute", _absolute)):
-                for chosen in (plain[criterion].get(m), extra[criterion].get(m)):
-                    cells += (
-                        [
-                            _e(_formula(chosen) + extra_cost(chosen["counts"])),
-                            shown(chosen["error"]),
-                        ]
-                        if chosen
-                        else ["", ""]
-                    )
+            for criterion in FRONTIER_CRITERIA:
+                chosen = plain[criterion].get(m)
+                cells += (
+                    [_e(_formula(chosen)), _SHOWN[criterion](chosen["error"])]
+                    if chosen
+                    else ["", ""]
+                )
             table_rows.append(cells)
     context.advance("beyond the paper: frontier")
     header = ["n", "M"]
-    for criterion in ("relative", "absolute"):
+    for criterion in FRONTIER_CRITERIA:
         header += [f"{criterion}: best, no division", "error"]
-        header += [f"{criterion}: best, anything else allowed", "error"]
     return (
         "<h3>Error against multiplications, every method</h3>"
         "<p>For each method, the smallest error of its formulas within M multiplications "
-        "(measured by the operation counter), fitted and measured here in float64: the new "
-        "families under each criterion; <code>pow2-schlick</code>, <code>pow2-linear</code> "
-        "and the paper's other methods have one fit, measured under both. Dashed: the "
-        "paper's methods. Divisions, transcendentals and table lookups are named in the "
-        "legend; errors below 1e-10 (exact forms up to rounding) are drawn at that floor.</p>"
+        "(measured by the operation counter) whose lobe does not jump, fitted and measured "
+        "here in float64: the new families under each criterion; <code>pow2-schlick</code>, "
+        "<code>pow2-linear</code> and the paper's other methods have one fit, measured under "
+        "each. The relative criterion holds |f - t<sup>n</sup>| &le; 1/255 on all of [0, 1] "
+        "(the families are fitted under that bound; the best formula per budget below is "
+        "chosen among those that hold it, as <code>best</code> chooses); the display "
+        "criterion is the largest difference on screen, in 8-bit sRGB steps, with the "
+        "highlight alone on black. Dashed: the paper's methods. Divisions, transcendentals "
+        "and table lookups are named in the legend; errors below 1e-10 (exact forms up to "
+        "rounding) are drawn at that floor.</p>"
         '<figure><img src="beyond_frontier.png" alt="error against multiplications">'
-        "<figcaption>Relative error on the epicenter (top) and absolute error on [0, 1] "
-        "(bottom) against multiplications, at n = "
+        "<figcaption>Relative error on the epicenter (top), absolute error on [0, 1] "
+        "(middle) and display error (bottom) against multiplications, at n = "
         + ", ".join(str(n) for n in FRONTIER_EXPONENTS)
         + ".</figcaption></figure>"
         + _table(header, table_rows, "numbers")
-        + '<p>Data: <a href="frontier.json">frontier.json</a>.</p>'
+        + _pareto_text(fronts)
+        + '<p>Data: <a href="frontier.json">frontier.json</a> (<code>panels</code>: the '
+        "frontier; <code>pareto</code>: the fronts).</p>"
+    )
+
+
+def _pareto_text(fronts: list) -> str:
+    sizes = [len(front["front"]) for front in fronts]
+    return (
+        "<h3>The trade-off between the three figures</h3>"
+        "<p>No formula is best on all three figures at once: the most accurate peak "
+        "(relative) is not the smallest linear error (absolute), which is not the smallest "
+        "error on screen (display). For each n and budget of 3 to "
+        f"{FRONTIER_MULTIPLICATIONS} multiplications (no division), the Pareto front holds "
+        "the formulas that no other beats on all three at once, "
+        f"{min(sizes)} to {max(sizes)} formulas each. <code>best</code>'s criteria take "
+        "three points of it: <code>relative</code> the front's smallest relative error "
+        "within the bound, <code>absolute</code> its smallest absolute error, "
+        "<code>display</code> its smallest display error.</p>"
+        '<figure><img src="beyond_pareto.png" alt="Pareto fronts"><figcaption>Relative '
+        "error on the epicenter against display error, the Pareto front of each budget; "
+        "the dotted line is half an sRGB step.</figcaption></figure>"
     )
 
 
@@ -139,7 +184,8 @@ def lossless_part(context) -> str:
     data.append(
         {**_lossless_data("spheres", "pow2-poly degree 3, j = 2", fixed), "worst_case": False}
     )
-    context.write_json("lossless.json", data)
+    sweep = worst_case_sweep(cache=context.out_dir / CACHE_FOLDER / "sweep.json")
+    context.write_json("lossless.json", {"pictures": data, "worst_case_sweep": sweep})
     context.advance("beyond the paper: lossless pictures")
     return (
         "<h3>Pictures at five multiplications</h3>"
@@ -158,7 +204,40 @@ def lossless_part(context) -> str:
         )
         + _spheres_note(fixed)
         + "".join(figures)
-        + '<p>Data: <a href="lossless.json">lossless.json</a>.</p>'
+        + _sweep_text(sweep)
+        + '<p>Data: <a href="lossless.json">lossless.json</a> (<code>pictures</code>, and '
+        "<code>worst_case_sweep</code>).</p>"
+    )
+
+
+def _sweep_text(sweep: list) -> str:
+    """The worst case at every budget and criterion, and which budget each makes lossless."""
+    scenes = list(dict.fromkeys(row["scene"] for row in sweep))
+    header = ["criterion", "picture"] + [f"{m} mult." for m in SWEEP_BUDGETS]
+    rows = []
+    for criterion in SWEEP_CRITERIA:
+        for scene in scenes:
+            cells = {
+                row["multiplications"]: f"{row['pixels_off']} ({row['largest_step']})"
+                for row in sweep
+                if row["scene"] == scene and row["criterion"] == criterion
+            }
+            rows.append([criterion, scene] + [cells.get(m, "") for m in SWEEP_BUDGETS])
+    found = lossless_budgets(sweep)
+    verdicts = "; ".join(
+        f"<code>{criterion}</code>: "
+        + (f"from {m} multiplications" if m is not None else "at no budget up to 8")
+        for criterion, m in found.items()
+    )
+    return (
+        "<h3>The worst case at every budget</h3>"
+        "<p>The same pictures with the highlight alone on black, for each criterion of "
+        "<code>best</code> and each budget of "
+        f"{SWEEP_BUDGETS[0]} to {SWEEP_BUDGETS[-1]} multiplications (no division), each "
+        "exponent with its own best formula. Each cell: the pixels off by more than one "
+        "8-bit sRGB step from the exact picture, and (in brackets) the largest step. "
+        f"Lossless on these pictures (no pixel off by more than one step): {verdicts}.</p>"
+        + _table(header, rows, "numbers")
     )
 
 

@@ -6,6 +6,9 @@ r"""Beyond the paper: error against multiplications for every method, and the tw
   methods), the smallest error of its formulas within $M$ multiplications, $M = 1..6$;
   :func:`best_per_budget` picks the best of them per budget, :func:`figure_family_frontier`
   draws them;
+* :func:`pareto_fronts`: for each ``n`` and budget, the formulas that no other beats on
+  all three figures at once (relative error on the epicenter, absolute and display error on
+  [0, 1]): the trade-off that :func:`specshade.best`'s criteria take points of;
 * :func:`target_sweep`: over every integer ``n`` in [1, 1024], the largest error of the
   best tabulated ``pow2-poly`` at four multiplications (relative) and five (absolute), in
   float64 and in float32 evaluation.
@@ -20,11 +23,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..defaults import EPICENTER, STEP_ALLOWANCE
+from ..defaults import EPICENTER, MAX_ABSOLUTE_ERROR, STEP_ALLOWANCE
+from ..fitting.families import BOUND_RTOL
 from ..fitting.family_forms import cut_height
 from ..fitting.family_tables import FAMILY_TABLE_N, table_columns, tabulated
-from ..forms.families import check_criterion_option
-from ..lobes import specular
+from ..forms.families import CRITERIA, check_criterion_option
+from ..lobes import prepare, specular
 from ..lobes.pow2_rational import DEGREES as RATIONAL_DEGREES
 from ..selection.best import _measure
 from .measure_cache import measure_all
@@ -39,6 +43,8 @@ __all__ = [
     "frontier",
     "frontier_grid",
     "measure_candidate",
+    "pareto_front",
+    "pareto_fronts",
     "target_sweep",
 ]
 
@@ -91,14 +97,20 @@ FAMILY_GROUPS = (
 MAX_PAPER_SQUARINGS = 5
 FRONTIER_MULTIPLICATIONS = 6
 FRONTIER_EXPONENTS = (16, 64, 256, 1024)
+FRONTIER_CRITERIA = CRITERIA
+# The three figures of every formula, one per criterion, that the Pareto front compares.
+FIGURES = CRITERIA
 
 
 def measure_candidate(method: str, n: float, options: dict) -> dict | None:
     """The errors, operation counts and continuity of one formula: ``{"relative",
-    "absolute", "counts", "jumps"}`` (errors in float64,
-    :func:`specshade.fitting.families.measure_lobe`; counts by
-    :func:`specshade.operation_counts`; ``jumps`` by :func:`specshade.analysis.largest_step`),
-    or ``None`` where the method refuses ``n`` or the options.
+    "absolute", "display", "counts", "jumps", "holds_bound"}`` (errors in float64,
+    :func:`specshade.fitting.families.measure_lobe`, the display error in 8-bit sRGB steps;
+    counts by :func:`specshade.operation_counts`; ``jumps`` by
+    :func:`specshade.analysis.largest_step`; ``holds_bound``: whether the absolute error is
+    within the relative criterion's default bound, one 8-bit step, and a fitted family met
+    the bound it was fitted under), or ``None`` where the method refuses ``n`` or the
+    options.
 
     Examples
     --------
@@ -107,11 +119,20 @@ def measure_candidate(method: str, n: float, options: dict) -> dict | None:
     """
     try:
         counts = operation_counts(method, n, **options)
-        relative, absolute = _measure(method, float(n), dict(options), EPICENTER)
+        relative, absolute, display = _measure(method, float(n), dict(options), EPICENTER)
         jumps = largest_step(method, float(n), **options)["jumps"]
+        params = prepare(method, float(n), **options).params
     except ValueError:
         return None
-    return {"relative": relative, "absolute": absolute, "counts": counts, "jumps": jumps}
+    holds = absolute <= MAX_ABSOLUTE_ERROR * (1 + BOUND_RTOL) and "least_bound" not in params
+    return {
+        "relative": relative,
+        "absolute": absolute,
+        "display": display,
+        "counts": counts,
+        "jumps": jumps,
+        "holds_bound": bool(holds),
+    }
 
 
 def extra_cost(counts: dict) -> str:
@@ -146,7 +167,7 @@ def _group_tasks(n, criteria, most):
 
 def frontier_grid(
     exponents=FRONTIER_EXPONENTS,
-    criteria=("relative", "absolute"),
+    criteria=FRONTIER_CRITERIA,
     max_multiplications: int = FRONTIER_MULTIPLICATIONS,
     cache=None,
     jobs: int | None = 1,
@@ -175,7 +196,13 @@ def _frontier_rows(measured, criterion, most) -> list:
     rows = []
     for index, (label, method, _, _, of_paper) in enumerate(FAMILY_GROUPS):
         found = [
-            (result[criterion], result["counts"]["multiplications"], options, result["counts"])
+            (
+                result[criterion],
+                result["counts"]["multiplications"],
+                options,
+                result["counts"],
+                result["holds_bound"] or criterion != "relative",
+            )
             for (group, task_criterion, (_, _, options)), result in measured
             if group == index
             and task_criterion in (criterion, None)
@@ -186,7 +213,8 @@ def _frontier_rows(measured, criterion, most) -> list:
             within = [item for item in found if item[1] <= m]
             if not within:
                 continue
-            error, used, options, counts = min(within, key=lambda item: item[:2])
+            bounded = [item for item in within if item[4]]
+            error, used, options, counts, holds = min(within, key=lambda item: item[:2])
             rows.append(
                 {
                     "family": label + extra_cost(counts),
@@ -197,6 +225,10 @@ def _frontier_rows(measured, criterion, most) -> list:
                     "error": error,
                     "options": options,
                     "counts": counts,
+                    "holds_bound": holds,
+                    # The same, among the formulas that hold the relative criterion's bound
+                    # (all of them under the other criteria).
+                    "bounded": min(bounded, key=lambda item: item[:2])[0] if bounded else None,
                 }
             )
     return rows
@@ -255,7 +287,9 @@ def frontier(
 
 def best_per_budget(rows: list, allow_extra: bool = False) -> dict:
     """The row of least error for each budget ``m`` of :func:`frontier`'s ``rows``: among
-    the formulas with no division, transcendental or lookup, or (``allow_extra``) among all.
+    the formulas with no division, transcendental or lookup, or (``allow_extra``) among all;
+    rows that do not hold the relative criterion's bound are passed over, as
+    :func:`specshade.best` passes them over.
 
     Examples
     --------
@@ -271,10 +305,124 @@ def best_per_budget(rows: list, allow_extra: bool = False) -> dict:
             counts.get(key) for key in ("divisions", "transcendentals", "lookups")
         ):
             continue
+        if not row.get("holds_bound", True):
+            continue
         m = row["multiplications"]
         if m not in chosen or row["error"] < chosen[m]["error"]:
             chosen[m] = row
     return chosen
+
+
+def pareto_front(points: list) -> list:
+    """The points that no other beats on all three figures at once (:data:`FIGURES`):
+    ``q`` beats ``p`` where it is at most as large on each and smaller on one. Ties (equal
+    figures) are kept once, the first.
+
+    Examples
+    --------
+    >>> points = [{"relative": 1, "absolute": 1, "display": 1},
+    ...           {"relative": 2, "absolute": 2, "display": 2},
+    ...           {"relative": 0, "absolute": 3, "display": 1}]
+    >>> [p["relative"] for p in pareto_front(points)]
+    [1, 0]
+    """
+    front: list = []
+    for point in points:
+        values = tuple(point[key] for key in FIGURES)
+        beaten = False
+        for other in points:
+            others = tuple(other[key] for key in FIGURES)
+            if other is not point and all(o <= v for o, v in zip(others, values)):
+                if others != values or points.index(other) < points.index(point):
+                    beaten = True
+                    break
+        if not beaten:
+            front.append(point)
+    return front
+
+
+def pareto_fronts(
+    exponents=FRONTIER_EXPONENTS,
+    budgets=range(3, FRONTIER_MULTIPLICATIONS + 1),
+    cache=None,
+    jobs: int | None = 1,
+) -> list:
+    """For each exponent and budget, the Pareto front (:func:`pareto_front`) of every
+    formula of :data:`FAMILY_GROUPS` within the budget, each family fitted under each
+    criterion, with no division, transcendental or lookup, and that does not jump.
+
+    The measurements are :func:`frontier_grid`'s (the same cache serves both).
+
+    Returns
+    -------
+    list of dict
+        ``n``, ``multiplications`` and ``front``: the formulas on it, each ``method``,
+        ``options``, the three figures and ``used_multiplications``, most accurate
+        (relative) first.
+    """
+    budgets = list(budgets)
+    most = max(budgets)
+    tasks = {n: _group_tasks(n, FRONTIER_CRITERIA, most) for n in exponents}
+    flat = [task[2] for n in exponents for task in tasks[n]]
+    measured = iter(measure_all(measure_candidate, flat, cache=cache, jobs=jobs))
+    fronts = []
+    for n in exponents:
+        points = []
+        for (_, _, (method, _, options)), result in [(t, next(measured)) for t in tasks[n]]:
+            if result is None or result["jumps"]:
+                continue
+            counts = result["counts"]
+            if any(counts.get(key) for key in ("divisions", "transcendentals", "lookups")):
+                continue
+            points.append(
+                {
+                    "method": method,
+                    "options": options,
+                    **{key: result[key] for key in FIGURES},
+                    "used_multiplications": counts["multiplications"],
+                }
+            )
+        for m in budgets:
+            within = [p for p in points if p["used_multiplications"] <= m]
+            front = sorted(pareto_front(within), key=lambda p: p["relative"])
+            fronts.append({"n": n, "multiplications": m, "front": front})
+    return fronts
+
+
+def figure_pareto(fronts: list):
+    """``(figure, axes)``: for each exponent, the Pareto fronts of :func:`pareto_fronts`,
+    relative error on the epicenter against display error, one line per budget (each
+    point's absolute error is the third figure, in ``frontier.json``).
+
+    Examples
+    --------
+    >>> fronts = [{"n": 16, "multiplications": 3, "front": [
+    ...     {"relative": 1e-3, "absolute": 1e-3, "display": 0.5}]}]
+    >>> figure, axes = figure_pareto(fronts)
+    >>> len(axes)
+    1
+    """
+    from matplotlib.figure import Figure
+
+    exponents = list(dict.fromkeys(front["n"] for front in fronts))
+    figure = Figure(figsize=(3.4 * len(exponents) + 1.0, 3.4), layout="constrained")
+    axes = figure.subplots(1, len(exponents), squeeze=False)[0]
+    for axis, n in zip(axes, exponents):
+        for front in (f for f in fronts if f["n"] == n):
+            points = sorted(front["front"], key=lambda p: p["display"])
+            axis.loglog(
+                [max(p["display"], EXACT_FLOOR) for p in points],
+                [max(100 * p["relative"], EXACT_FLOOR) for p in points],
+                marker="o",
+                markersize=3,
+                label=f"{front['multiplications']} mult.",
+            )
+        axis.axvline(0.5, color="black", linestyle=":", linewidth=0.8)
+        axis.set_title(f"n = {n:g}", fontsize=9)
+        axis.set_xlabel("display error (8-bit sRGB steps)")
+        axis.set_ylabel("relative error on the epicenter (%)")
+        axis.legend(fontsize=7)
+    return figure, axes
 
 
 def _float32_error(method, n, options, criterion) -> float:
@@ -388,6 +536,7 @@ def figure_shipped_errors():
 _UNITS = {
     "relative": (100.0, "max relative error (%)"),
     "absolute": (255.0, "max absolute error (1/255)"),
+    "display": (1.0, "max display error (sRGB steps)"),
 }
 EXACT_FLOOR = 1e-10
 

@@ -20,11 +20,17 @@ import dataclasses
 
 import numpy as np
 
+from ..forms.families import CRITERIA
 from ..render import Material, Scene, load_scene, render
 from ..selection.best import best_choice
 
 __all__ = [
     "LOSSLESS_MULTIPLICATIONS",
+    "SWEEP_BUDGETS",
+    "SWEEP_CRITERIA",
+    "best_formula",
+    "lossless_budgets",
+    "worst_case_sweep",
     "difference_steps",
     "figure_lossless",
     "lossless_comparison",
@@ -36,6 +42,11 @@ __all__ = [
 
 LOSSLESS_MULTIPLICATIONS = 5  # and no division, no transcendental; absolute criterion
 LOSSLESS_SCENES = (("teapot", (480, 360)), ("spheres", (640, 160)))
+# The worst-case sweep: every budget and criterion, each exponent its own best formula.
+SWEEP_BUDGETS = tuple(range(3, 9))
+SWEEP_CRITERIA = CRITERIA
+# The exponent of materials without their own (the teapot's).
+DEFAULT_EXPONENT = 64.0
 
 
 def difference_steps(image: np.ndarray, reference: np.ndarray) -> np.ndarray:
@@ -203,3 +214,119 @@ def figure_lossless(comparison: dict, title: str):
     axes[2].axis("off")
     figure.suptitle(title, fontsize=10)
     return figure, axes
+
+
+def best_formula(n: float, multiplications: int, criterion: str) -> list:
+    """``[method, options]`` of :func:`specshade.best` for ``n`` within ``multiplications``
+    (no division, no transcendental) under ``criterion``: one task of
+    :func:`worst_case_sweep`, run in parallel and cached."""
+    from ..selection.best import best
+
+    result = best(float(n), max_multiplications=int(multiplications), criterion=criterion)
+    return [result.method, dict(result.options)]
+
+
+def _scene_exponents(scene) -> list:
+    found = {
+        float(mesh.material.exponent)
+        for mesh in scene.meshes
+        if mesh.material is not None and mesh.material.exponent is not None
+    }
+    if any(mesh.material is None or mesh.material.exponent is None for mesh in scene.meshes):
+        found.add(DEFAULT_EXPONENT)
+    return sorted(found)
+
+
+def worst_case_sweep(
+    scenes=LOSSLESS_SCENES,
+    criteria=SWEEP_CRITERIA,
+    budgets=SWEEP_BUDGETS,
+    cache=None,
+    jobs: int | None = None,
+) -> list:
+    """The worst case (:func:`worst_case_scene`: the highlight alone on black) of each
+    scene drawn for every criterion and budget, each material's exponent with its own best
+    formula (:func:`best_formula`), against the exact lobe.
+
+    Parameters
+    ----------
+    scenes
+        ``(name, (width, height))`` of built-in scenes.
+    criteria, budgets
+        What :func:`specshade.best` is asked, each with each.
+    cache, jobs
+        As for :func:`specshade.analysis.measure_cache.measure_all`: the choices of
+        :func:`best_formula` are computed in parallel and kept in ``cache``.
+
+    Returns
+    -------
+    list of dict
+        ``scene``, ``criterion``, ``multiplications``, ``pixels_off`` (pixels whose
+        largest channel is more than one 8-bit sRGB step from the exact picture's),
+        ``largest_step`` and ``lobes`` (``n``, ``method`` and ``options`` per exponent).
+    """
+    from .measure_cache import measure_all
+
+    loaded = {name: worst_case_scene(load_scene(name)) for name, _ in scenes}
+    exponents = sorted({n for scene in loaded.values() for n in _scene_exponents(scene)})
+    tasks = [(n, m, c) for n in exponents for m in budgets for c in criteria]
+    chosen = dict(zip(tasks, measure_all(best_formula, tasks, cache=cache, jobs=jobs)))
+    rows = []
+    for name, size in scenes:
+        scene = loaded[name]
+        camera = scene.framed_camera(size[0] / size[1])
+        views = {"size": size, "camera": camera, "lights": scene.scene_lights(camera)}
+        exact = render(scene, "exact", DEFAULT_EXPONENT, **views).srgb8
+        for criterion in criteria:
+            for m in budgets:
+
+                def choose(n, m=m, criterion=criterion):
+                    method, options = chosen[(float(n), m, criterion)]
+                    return method, dict(options)
+
+                image = render(scene, choose, DEFAULT_EXPONENT, **views).srgb8
+                steps = difference_steps(image, exact)
+                rows.append(
+                    {
+                        "scene": name,
+                        "criterion": criterion,
+                        "multiplications": m,
+                        "pixels_off": int(np.count_nonzero(steps > 1)),
+                        "largest_step": int(steps.max()),
+                        "lobes": [
+                            {
+                                "n": n,
+                                "method": chosen[(n, m, criterion)][0],
+                                "options": chosen[(n, m, criterion)][1],
+                            }
+                            for n in _scene_exponents(scene)
+                        ],
+                    }
+                )
+    return rows
+
+
+def lossless_budgets(rows: list) -> dict:
+    """For each criterion of :func:`worst_case_sweep`'s ``rows``, the smallest budget from
+    which every scene shows no pixel off by more than one step (``None``: none of them).
+
+    Examples
+    --------
+    >>> lossless_budgets([{"criterion": "display", "multiplications": 5, "pixels_off": 0},
+    ...                   {"criterion": "display", "multiplications": 4, "pixels_off": 2}])
+    {'display': 5}
+    """
+    found: dict = {}
+    for criterion in dict.fromkeys(row["criterion"] for row in rows):
+        budgets = sorted({row["multiplications"] for row in rows if row["criterion"] == criterion})
+        clean = [
+            m
+            for m in budgets
+            if all(
+                row["pixels_off"] == 0
+                for row in rows
+                if row["criterion"] == criterion and row["multiplications"] >= m
+            )
+        ]
+        found[criterion] = clean[0] if clean else None
+    return found

@@ -23,7 +23,9 @@ Every bad argument ends the program with one line on stderr,
 
 from __future__ import annotations
 
+import signal
 import sys
+import threading
 
 import click
 
@@ -59,8 +61,6 @@ for _command in (
 
 # --------------------------------------------------------------------------- entry point
 
-# --------------------------------------------------------------------------- entry point
-
 
 def _one_line(message: str) -> str:
     return " ".join(line.strip() for line in str(message).splitlines() if line.strip())
@@ -71,8 +71,33 @@ def _fail(message: str, code: int) -> int:
     return code
 
 
+# The exit status after SIGTERM, as a shell reports a process the signal ended.
+TERMINATED_STATUS = 128 + signal.SIGTERM
+
+
+def _on_terminate(signum, frame) -> None:
+    """SIGTERM ends a command as Ctrl-C does: the KeyboardInterrupt unwinds it, so that
+    joblib stops its worker processes and no file is left half written."""
+    _on_terminate.received = True  # type: ignore[attr-defined]
+    raise KeyboardInterrupt
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Run the command line on ``argv`` (default: ``sys.argv[1:]``); return the exit status."""
+    """Run the command line on ``argv`` (default: ``sys.argv[1:]``); return the exit status.
+
+    SIGTERM is handled as SIGINT is (the workers of a parallel run are stopped) and ends
+    with status 143."""
+    _on_terminate.received = False  # type: ignore[attr-defined]
+    if threading.current_thread() is not threading.main_thread():
+        return _main(argv)
+    previous = signal.signal(signal.SIGTERM, _on_terminate)
+    try:
+        return _main(argv)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _main(argv: list[str] | None) -> int:
     try:
         result = cli.main(args=argv, prog_name=PROG, standalone_mode=False)
     except click.exceptions.NoArgsIsHelpError as error:
@@ -85,7 +110,9 @@ def main(argv: list[str] | None = None) -> int:
         return _fail(message, error.exit_code)
     except click.ClickException as error:
         return _fail(error.format_message(), error.exit_code)
-    except click.exceptions.Abort:
+    except (click.exceptions.Abort, KeyboardInterrupt):
+        if getattr(_on_terminate, "received", False):
+            return _fail("terminated", TERMINATED_STATUS)
         return _fail("aborted", 1)
     except OSError as error:
         if error.filename is not None and error.strerror:

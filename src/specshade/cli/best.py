@@ -3,7 +3,8 @@
 ::
 
     specshade best --n 64 --max-mul 5 [--max-div 0] [--max-transcendental 0]
-                   [--criterion relative|absolute] [--epicenter Y] [--lang glsl] [--json]
+                   [--criterion relative|absolute|display] [--epicenter Y]
+                   [--max-abs E] [--lang glsl] [--json]
 
 It prints the formula, its parameters, its errors under both criteria, its operation counts
 and the function ``spec_lobe`` in the shader language ``--lang`` (see
@@ -25,7 +26,14 @@ from ..fitting.family_tables import (
     write_family_tables,
 )
 from ..selection.best import best
-from .common import ArgumentError, check_writable_file, parse_epicenter, parse_exponent
+from .common import (
+    ArgumentError,
+    _max_abs_option,
+    check_writable_file,
+    parse_epicenter,
+    parse_exponent,
+    parse_max_abs,
+)
 
 
 @click.command("best")
@@ -59,7 +67,8 @@ from .common import ArgumentError, check_writable_file, parse_epicenter, parse_e
     default="relative",
     show_default=True,
     metavar="C",
-    help="relative (on the epicenter) or absolute (on [0, 1]).",
+    help="relative (on the epicenter, bounded by --max-abs on [0, 1]), absolute (on [0, 1]) "
+    "or display (sRGB steps on [0, 1]).",
 )
 @click.option(
     "--epicenter",
@@ -68,6 +77,7 @@ from .common import ArgumentError, check_writable_file, parse_epicenter, parse_e
     show_default=True,
     help="Lower bound y_e of the epicenter t**n >= y_e.",
 )
+@_max_abs_option
 @click.option(
     "--lang",
     "language",
@@ -78,11 +88,12 @@ from .common import ArgumentError, check_writable_file, parse_epicenter, parse_e
 )
 @click.option("--json", "as_json", is_flag=True, help="Print JSON instead of text.")
 def best_command(
-    n_text, max_mul, max_div, max_transcendental, criterion, epicenter, language, as_json
+    n_text, max_mul, max_div, max_transcendental, criterion, epicenter, max_abs, language, as_json
 ) -> None:
     """Print the most accurate lobe formula within a budget of operations, and its code."""
     n = parse_exponent(n_text)
     epicenter = parse_epicenter(epicenter)
+    bound = parse_max_abs(max_abs)
     try:
         language_for(language, None)
         result = best(
@@ -92,6 +103,7 @@ def best_command(
             max_transcendentals=max_transcendental,
             criterion=criterion,
             epicenter=epicenter,
+            max_absolute_error=bound,
         )
     except ValueError as error:
         raise ArgumentError(str(error)) from None
@@ -111,7 +123,12 @@ def best_command(
         f"relative    {100 * result.max_relative_error:.4g} % on the epicenter "
         f"t**n >= {result.epicenter:g}"
     )
-    click.echo(f"absolute    {255 * result.max_absolute_error:.4g}/255 on [0, 1]")
+    held = f" (held to {255 * result.bound:.4g}/255)" if result.bound is not None else ""
+    click.echo(f"absolute    {255 * result.max_absolute_error:.4g}/255 on [0, 1]{held}")
+    click.echo(
+        f"display     {result.max_display_error:.3g} sRGB steps on [0, 1], the highlight "
+        "alone on black"
+    )
     click.echo(
         "cost        "
         + ", ".join(
@@ -129,7 +146,7 @@ def best_command(
     click.echo(f"\n{code}", nl=not code.endswith("\n"))
 
 
-def family_tables(out_path, n_max, jobs: int) -> None:
+def family_tables(out_path, n_max, jobs: int, scheduler: str | None = None) -> None:
     """``specshade tables --families``: refit the shipped family tables through joblib."""
     full = len(FAMILY_TABLE_N)
     n_max = full if n_max is None else n_max
@@ -143,6 +160,9 @@ def family_tables(out_path, n_max, jobs: int) -> None:
             "give --out PATH"
         )
     check_writable_file(target)
-    tables = generate_family_tables(range(1, n_max + 1), n_jobs=jobs)
+    try:
+        tables = generate_family_tables(range(1, n_max + 1), n_jobs=jobs, scheduler=scheduler)
+    except ValueError as error:
+        raise ArgumentError(str(error)) from None
     written = write_family_tables(tables, target)
     click.echo(f"wrote the family tables for n = 1..{n_max} to {written}")

@@ -312,6 +312,41 @@ _epicenter_option = click.option(
     show_default=True,
     help="Lower bound y_e of the epicenter t**n >= y_e, where the relative error is measured.",
 )
+
+
+def parse_max_abs(text: str):
+    """``--max-abs``: a number in (0, 1], ``K/255`` (K 8-bit steps) or ``none``.
+
+    Examples
+    --------
+    >>> parse_max_abs("0.002"), parse_max_abs("0.5/255") == 0.5 / 255, parse_max_abs("none")
+    (0.002, True, None)
+    """
+    stripped = str(text).strip().lower()
+    if stripped == "none":
+        return None
+    steps, slash, scale = stripped.partition("/")
+    try:
+        value = float(steps) / (float(scale) if slash else 1.0)
+    except (ValueError, ZeroDivisionError):
+        value = math.nan
+    if not (0.0 < value <= 1.0):  # also refuses nan
+        raise ArgumentError(
+            f"--max-abs {_abbreviated(str(text))}: give a number in (0, 1], K/255 (K 8-bit "
+            "steps) or none"
+        )
+    return value
+
+
+_max_abs_option = click.option(
+    "--max-abs",
+    "max_abs",
+    default="1/255",
+    show_default=True,
+    metavar="E",
+    help="Relative criterion: the fit holds |f - t**n| <= E on all of [0, 1] (a number, K/255 "
+    "or none).",
+)
 _json_option = click.option(
     "--json", "as_json", is_flag=True, help="Print JSON instead of a table."
 )

@@ -20,6 +20,7 @@ from .common import (
     _epicenter_option,
     _format_params,
     _json_option,
+    _max_abs_option,
     _number,
     _option_option,
     _percent,
@@ -30,6 +31,7 @@ from .common import (
     method_record,
     parse_epicenter,
     parse_exponent_list,
+    parse_max_abs,
     parse_method_arguments,
     parse_method_list,
     parse_options,
@@ -72,15 +74,19 @@ def methods_command(as_json: bool) -> None:
     "--n", "n_text", required=True, metavar="N", help="The specular exponent, in [1, 1024]."
 )
 @_epicenter_option
+@_max_abs_option
 @_option_option
 @_json_option
 def fit_command(
-    method_name: str, n_text: str, epicenter: float, option_pairs, as_json: bool
+    method_name: str, n_text: str, epicenter: float, max_abs: str, option_pairs, as_json: bool
 ) -> None:
     """Fit METHOD for exponent N and report its error on the epicenter."""
     record, n, options = parse_method_arguments(method_name, n_text, option_pairs)
     epicenter = parse_epicenter(epicenter)
-    result = fit(record.name, n, epicenter, **options).to_dict()
+    bound = parse_max_abs(max_abs)
+    if "max_absolute_error" in options:
+        raise ArgumentError("give the bound as --max-abs E, not as --option max_absolute_error=E")
+    result = fit(record.name, n, epicenter, max_absolute_error=bound, **options).to_dict()
     result["argmax_theta_degrees"] = math.degrees(result["argmax_theta"])
     if as_json:
         _echo_json(result)
@@ -99,6 +105,9 @@ def fit_command(
     )
     absolute = result["max_absolute_error"]
     table.add_row("max absolute error", f"{absolute:.4g} ({255 * absolute:.4g}/255) on [0, 1]")
+    table.add_row("max display error", f"{result['max_display_error']:.3g} sRGB steps on [0, 1]")
+    if result["bound"] is not None:
+        table.add_row("held to", f"|f - t**n| <= {255 * result['bound']:.4g}/255 on [0, 1]")
     table.add_row("monotonic on [0, 1]", "yes" if result["monotonic"] else "no")
     _stdout().print(table)
 
@@ -189,10 +198,21 @@ def errors_command(
     show_default=True,
     help="With --families: joblib workers (-1: one per core).",
 )
-def tables_command(out_path: Path | None, n_max: int | None, families: bool, jobs: int) -> None:
+@click.option(
+    "--scheduler",
+    default=None,
+    metavar="ADDRESS",
+    help="With --families: fit on the Dask cluster of this scheduler (e.g. "
+    "tcp://10.0.0.5:8786) instead of local processes.",
+)
+def tables_command(
+    out_path: Path | None, n_max: int | None, families: bool, jobs: int, scheduler: str | None
+) -> None:
     """Regenerate the shipped tables of fitted parameters (n = 1..256, epicenter 0.6)."""
+    if scheduler is not None and not families:
+        raise ArgumentError("--scheduler runs the family tables: give --families with it")
     if families:
-        return family_tables(out_path, n_max, jobs)
+        return family_tables(out_path, n_max, jobs, scheduler)
     n_max = 256 if n_max is None else n_max
     if n_max > 256:
         raise ArgumentError(f"--n-max {n_max}: the tables cover n = 1..256 (1024 with --families)")

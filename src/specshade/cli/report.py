@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+from contextlib import ExitStack
 from pathlib import Path
 
 import click
 from rich.table import Table
 
+from .._cluster import on_cluster
 from ..analysis.report_extras import default_extra_sections
 from ..bench import run_benchmark, write_json
 from ..render import validate_size
@@ -42,13 +44,29 @@ from .common import (
 @click.option(
     "--bench/--no-bench", default=True, show_default=True, help="Include a quick benchmark run."
 )
-def report_command(out_dir: Path, renders: bool, bench: bool) -> None:
+@click.option(
+    "--scheduler",
+    default=None,
+    metavar="ADDRESS",
+    help="Run the report's measurements (the frontier's fits among them) on the Dask cluster "
+    "of this scheduler, e.g. tcp://10.0.0.5:8786.",
+)
+def report_command(out_dir: Path, renders: bool, bench: bool, scheduler: str | None) -> None:
     """Write the full report (claims, figures, methods, pictures, benchmark) into --out."""
     try:
         from ..analysis.report import write_report
     except ImportError as error:
         raise click.ClickException(f"the report module cannot be loaded: {error}") from None
     check_writable_directory(out_dir)
+    with ExitStack() as stack:
+        try:
+            stack.enter_context(on_cluster(scheduler))
+        except ValueError as error:
+            raise ArgumentError(str(error)) from None
+        _write_report(out_dir, renders, bench, write_report)
+
+
+def _write_report(out_dir: Path, renders: bool, bench: bool, write_report) -> None:
     with _progress() as progress:
         task = progress.add_task("report", total=None)
 

@@ -53,9 +53,10 @@ from functools import lru_cache
 import numpy as np
 from scipy import optimize
 
+from .. import _srgb
 from .._validation import validate_choice, validate_epicenter, validate_exponent
-from ..defaults import EPICENTER, MAX_SQUARINGS
-from ..forms.families import CRITERIA
+from ..defaults import CUT_HEIGHT, EPICENTER, MAX_ABSOLUTE_ERROR, MAX_SQUARINGS
+from ..forms.families import CRITERIA, check_bound_option
 from ..forms.families import check_criterion_option as check_criterion
 from .family_forms import (  # noqa: F401 - the bases and the measurement: this module's too
     _LIVE_LOBE,
@@ -63,6 +64,7 @@ from .family_forms import (  # noqa: F401 - the bases and the measurement: this 
     _base_and_gradient,
     _polynomial,
     _power_rows,
+    cut_height,
     cut_point,
     family_lobe,
     measure_lobe,
@@ -73,6 +75,7 @@ __all__ = [
     "CRITERIA",
     "FAMILIES",
     "FamilyFit",
+    "check_bound",
     "check_criterion",
     "cut_point",
     "family_lobe",
@@ -83,6 +86,9 @@ __all__ = [
 
 FAMILIES = ("pow2-poly", "pow2-rational", "spherical-gaussian")
 SCALE_EPICENTER = EPICENTER
+# Where the base is held decreasing, its slope in the scaled variable is held at or under
+# minus this times that of (1 - x)^(n/2^j) at the peak.
+SLOPE_MARGIN = 1e-5
 # Denominators of pow2-rational stay at or above this on [0, 1]: no pole, no division by a
 # number float32 cannot hold well.
 DENOMINATOR_MIN = 1e-3
@@ -96,7 +102,11 @@ class FamilyFit:
     ``coefficients`` are in $x = 1 - t$, lowest degree first, without the constant 1
     (``pow2-rational``: the numerator's, then the denominator's; ``spherical-gaussian``:
     ``(lambda,)``); ``cut`` is the $x$ from which the base is 0 (2.0: none in $[0, 1]$);
-    ``error`` the largest error under ``criterion``, measured on the formula itself.
+    ``error`` the largest error under ``criterion`` and ``absolute_error`` the largest
+    $|f - t^n|$ on [0, 1], measured on the formula itself; ``bound`` the largest absolute
+    error the relative fit was held to (``None``: none, and under the absolute criterion),
+    and ``least_bound`` the smallest bound the form meets where the bound asked for was out
+    of its reach (then ``bound`` is :data:`BOUND_SLACK` times it), else ``None``.
     """
 
     family: str
@@ -108,6 +118,10 @@ class FamilyFit:
     coefficients: tuple
     cut: float
     error: float
+    absolute_error: float = math.nan
+    bound: float | None = None
+    least_bound: float | None = None
+    display_error: float = math.nan
 
 
 # --------------------------------------------------------------------------- the problem
@@ -139,11 +153,14 @@ def scaled_coefficients(family: str, degrees: tuple, n: float, coefficients) -> 
 
 
 class _Problem:
-    """One fit: family, degrees, ``j``, ``n``, criterion, in the scaled variable $u$."""
+    """One fit: family, degrees, ``j``, ``n``, criterion, in the scaled variable $u$;
+    ``bound`` is the largest $|f - t^n|$ on [0, 1] that a relative fit may reach (``None``:
+    no bound)."""
 
-    def __init__(self, family, degrees, squarings, n, criterion, epicenter):
+    def __init__(self, family, degrees, squarings, n, criterion, epicenter, bound=None):
         self.family, self.degrees, self.squarings = family, tuple(degrees), squarings
         self.n, self.criterion, self.epicenter = n, criterion, epicenter
+        self.bound = bound if criterion == "relative" else None
         self.m = 2**squarings
         self.scale = 1.0 - SCALE_EPICENTER ** (1.0 / n)
         self.u_max = 1.0 / self.scale  # x = 1
@@ -152,11 +169,23 @@ class _Problem:
         else:
             self.u_end = self.u_max
         self.size = sum(degrees) if family != "spherical-gaussian" else 1
+        # Where the base's shape is held (decreasing while its power exceeds CUT_HEIGHT),
+        # and where the bound is checked: all of [0, 1], dense where the lobe lives.
+        self.whole = self.grid(257, whole=True)
+        self.bound_grid = self.grid(1025, whole=True)
+        self.bound_u = self.bound_grid
+        # Points where a step turned the base (see held_at_turn): held decreasing from then
+        # on, with a slope at most minus this (a tie at 0 would let it turn between them).
+        self.turns: list = []
+        self._cuts: dict = {}
+        self.slope_margin = SLOPE_MARGIN * (n / self.m) * self.scale
+        self.check_u = self.grid(4001, whole=True)
 
-    def grid(self, points: int) -> np.ndarray:
-        """Chebyshev-Lobatto points where the lobe lives, uniform points past it."""
+    def grid(self, points: int, whole: bool = False) -> np.ndarray:
+        """Chebyshev-Lobatto points where the lobe lives, uniform points past it (the
+        epicenter alone for the relative criterion, unless ``whole``)."""
         k = np.arange(points)
-        if self.criterion == "relative":
+        if self.criterion == "relative" and not whole:
             return 0.5 * self.u_end * (1.0 - np.cos(np.pi * k / (points - 1)))
         live = min((1.0 - _LIVE_LOBE ** (1.0 / self.n)) / self.scale, self.u_max)
         dense = 0.5 * live * (1.0 - np.cos(np.pi * k / (points - 1)))
@@ -165,68 +194,138 @@ class _Problem:
     def target(self, u):
         return (1.0 - self.scale * u) ** self.n
 
+    def cut_x(self, a) -> float:
+        """:func:`cut_point` of ``a`` (in $x$), remembered for the last few ``a``: the
+        fitter asks for the same one several times, and each is a polynomial's roots."""
+        key = np.asarray(a, dtype=float).tobytes()
+        cut = self._cuts.get(key)
+        if cut is None:
+            if len(self._cuts) >= 16:
+                self._cuts.clear()
+            cut = self._cuts[key] = cut_point(self.family, self.degrees, self.in_x(a), 1.0)
+        return cut
+
     def cut_u(self, a) -> float:
-        x_cut = cut_point(self.family, self.degrees, self.in_x(a), 1.0)
-        return x_cut / self.scale
+        return self.cut_x(a) / self.scale
 
     def in_x(self, a) -> tuple:
         """Scaled coefficients back in $x$."""
         return _rescaled(self.family, self.degrees, a, self.scale, into_x=True)
 
-    def error(self, a, u, with_jacobian: bool = False, cut=None):
-        """The error under the criterion at ``u`` (and its Jacobian in ``a``); ``cut`` is
-        :meth:`cut_u` of ``a`` where the caller has it."""
+    def error(self, a, u, with_jacobian: bool = False, cut=None, criterion=None):
+        """The error under the criterion (or ``criterion``) at ``u`` (and its Jacobian in
+        ``a``); ``cut`` is :meth:`cut_u` of ``a`` where the caller has it."""
+        criterion = self.criterion if criterion is None else criterion
         b, gradient = _base_and_gradient(self.family, self.degrees, a, u)
         live = (u < (self.cut_u(a) if cut is None else cut)) & (b > 0.0)
         b = np.where(live, b, 0.0)
         f = b**self.m
         y = self.target(u)
-        if self.criterion == "relative":
+        if criterion == "relative":
             e = f / y - 1.0
+        elif criterion == "display":
+            e = _srgb.STEPS * (_srgb.srgb_encode(f) - _srgb.srgb_encode(y))
         else:
             e = f - y
         if not with_jacobian:
             return e
         d = (self.m * b ** (self.m - 1))[:, None] * gradient * live[:, None]
-        if self.criterion == "relative":
+        if criterion == "relative":
             d = d / y[:, None]
-        return e, d
+        elif criterion == "display":
+            d = (_srgb.STEPS * _srgb.srgb_slope(f))[:, None] * d
+        return e, (d, live)
+
+    def cut_height(self, a) -> float:
+        """How far the lobe falls at its cut (:func:`cut_height`)."""
+        if self.family == "spherical-gaussian":
+            return 0.0
+        return cut_height(self.family, self.degrees, self.squarings, self.in_x(a), self.cut_x(a))
+
+    def absolute_error(self, a, u=None, criterion: str = "absolute") -> float:
+        """The largest $|f - t^n|$ (or display error, under ``criterion="display"``) on
+        ``u`` (default :attr:`check_u`) and at the cut, past which the lobe is 0 and the
+        error that of $t^n$ against 0; ``inf`` where not finite."""
+        u = self.check_u if u is None else u
+        cut = self.cut_u(a)
+        with np.errstate(all="ignore"):
+            e = self.error(a, u, cut=cut, criterion=criterion)
+        if not np.all(np.isfinite(e)):
+            return math.inf
+        at_cut = self.target(np.array([cut]))[0] if cut < self.u_max else 0.0
+        if criterion == "display":
+            at_cut = float(_srgb.display_steps(at_cut, 0.0))
+        return max(float(np.max(np.abs(e))), float(at_cut))
+
+    def held_at_turn(self, a) -> bool:
+        """Where ``a`` turns the base too high (between the points held decreasing), hold
+        the rise from then on: points from the turn to where it falls again; whether there
+        was such a turn."""
+        if self.family == "spherical-gaussian" or self.cut_height(a) <= CUT_HEIGHT:
+            return False
+        turn = self.cut_u(a)
+        grid = np.linspace(turn, min(turn * 1.05 + 1e-3, self.u_max), 2049)
+        with np.errstate(all="ignore"):
+            b, _ = _base_and_gradient(self.family, self.degrees, a, grid)
+        rising = np.flatnonzero(np.diff(b) >= 0.0)
+        end = grid[rising[-1] + 1] if rising.size else grid[1]
+        self.turns.extend(np.linspace(turn, end, 9))
+        return True
+
+    def admissible(self, a) -> bool:
+        """Whether ``a`` keeps the lobe from jumping (its cut falls by at most
+        :data:`~specshade.defaults.CUT_HEIGHT`), a rational's denominator away from 0, and
+        the bound (if any)."""
+        if self.family == "pow2-rational" and not _denominator_holds(self, a):
+            return False
+        if self.cut_height(a) > CUT_HEIGHT:
+            return False
+        return self.bound is None or self.absolute_error(a) <= self.bound
 
     def monotone_rows(self, a, u):
-        """Linear constraints ``A d <= c`` keeping the base decreasing (and positive on the
-        epicenter, for the relative criterion) at the points ``u`` after a step ``d``."""
+        """Linear constraints ``A d <= c`` on a step ``d``: the base decreasing on
+        :attr:`whole` up to where its power falls under a quarter of
+        :data:`~specshade.defaults.CUT_HEIGHT` (so that it meets 0, or turns only where
+        the lobe is below that), and positive on the epicenter (the relative criterion's
+        points of ``u``)."""
         if self.family == "spherical-gaussian":
             # 2^(-s u) decreases for s > 0: -(s + d) <= -tiny.
             return np.array([[-1.0]]), np.array([a[0] - 1e-9])
-        if self.criterion == "absolute":  # decreasing up to the cut, free past it
-            u = u[u < self.cut_u(a)]
+        grid = np.concatenate([self.whole, u, np.asarray(self.turns, dtype=float)])
+        grid = np.unique(grid[(grid >= 0.0) & (grid <= self.u_max)])
+        with np.errstate(all="ignore"):
+            b, _ = _base_and_gradient(self.family, self.degrees, a, grid)
+        alive = b > (0.25 * CUT_HEIGHT) ** (1.0 / self.m)
+        dead = np.flatnonzero(~alive)
+        held = grid[: dead[0]] if dead.size else grid
         rows, limits = [], []
         if self.family == "pow2-poly":
             d = self.degrees[0]
-            derivative = np.stack([k * u ** (k - 1) for k in range(1, d + 1)], axis=1)
+            derivative = np.stack([k * held ** (k - 1) for k in range(1, d + 1)], axis=1)
             rows.append(derivative)
-            limits.append(-(derivative @ a))
+            limits.append(-(derivative @ a) - self.slope_margin)
             if self.criterion == "relative":
-                values = _power_rows(u, d)
+                on = u[u <= self.u_end]
+                values = _power_rows(on, d)
                 rows.append(-values)
                 limits.append(1.0 + values @ a)  # 1 + sum (a + d) u^k >= 0
         else:
             dp, dq = self.degrees
-            p, q = _polynomial(u, a[:dp]), _polynomial(u, a[dp:])
-            dp_rows = np.stack([k * u ** (k - 1) for k in range(1, dp + 1)], axis=1)
-            dq_rows = np.stack([k * u ** (k - 1) for k in range(1, dq + 1)], axis=1)
+            p, q = _polynomial(held, a[:dp]), _polynomial(held, a[dp:])
+            dp_rows = np.stack([k * held ** (k - 1) for k in range(1, dp + 1)], axis=1)
+            dq_rows = np.stack([k * held ** (k - 1) for k in range(1, dq + 1)], axis=1)
             p_prime, q_prime = dp_rows @ a[:dp], dq_rows @ a[dp:]
             # N = p' q - p q' <= 0, linearized in (dp, dq).
             value = p_prime * q - p * q_prime
             gradient = np.concatenate(
                 [
-                    dp_rows * q[:, None] - _power_rows(u, dp) * q_prime[:, None],
-                    p_prime[:, None] * _power_rows(u, dq) - p[:, None] * dq_rows,
+                    dp_rows * q[:, None] - _power_rows(held, dp) * q_prime[:, None],
+                    p_prime[:, None] * _power_rows(held, dq) - p[:, None] * dq_rows,
                 ],
                 axis=1,
             )
             rows.append(gradient)
-            limits.append(-value)
+            limits.append(-value - self.slope_margin)
             # q >= DENOMINATOR_MIN on all of [0, 1] (linear in the denominator).
             everywhere = np.linspace(0.0, self.u_max, 64)
             q_rows = _power_rows(everywhere, dq)
@@ -234,10 +333,24 @@ class _Problem:
             rows.append(np.concatenate([np.zeros((everywhere.size, dp)), -q_rows], axis=1))
             limits.append(q_now - DENOMINATOR_MIN)
             if self.criterion == "relative":
-                p_rows = _power_rows(u, dp)
-                rows.append(np.concatenate([-p_rows, np.zeros((u.size, dq))], axis=1))
-                limits.append(p)
+                on = u[u <= self.u_end]
+                p_rows = _power_rows(on, dp)
+                rows.append(np.concatenate([-p_rows, np.zeros((on.size, dq))], axis=1))
+                limits.append(_polynomial(on, a[:dp]))
         return np.concatenate(rows), np.concatenate(limits)
+
+    def bound_rows(self, a):
+        r"""Linear constraints ``A d <= c`` holding $|f - t^n| \le$ :attr:`bound` (to first
+        order) at the live points of :attr:`bound_u`, in units of the bound; empty without
+        a bound."""
+        if self.bound is None:
+            return np.zeros((0, self.size)), np.zeros(0)
+        with np.errstate(all="ignore"):
+            e, (jacobian, live) = self.error(
+                a, self.bound_u, with_jacobian=True, criterion="absolute"
+            )
+        e, jacobian = e[live] / self.bound, jacobian[live] / self.bound
+        return np.concatenate([jacobian, -jacobian]), np.concatenate([1.0 - e, 1.0 + e])
 
 
 def _linear_start(problem: _Problem, u: np.ndarray) -> np.ndarray:
@@ -254,6 +367,8 @@ def _linear_start(problem: _Problem, u: np.ndarray) -> np.ndarray:
         keep = np.ones_like(u, dtype=bool)
     else:
         weight = m * g ** (m - 1)
+        if problem.criterion == "display":
+            weight = weight * _srgb.STEPS * _srgb.srgb_slope(g**m)
         keep = g**m > _LIVE_LOBE
     u, g, weight = u[keep], g[keep], weight[keep]
     if problem.family == "pow2-poly":
@@ -268,18 +383,27 @@ def _linear_start(problem: _Problem, u: np.ndarray) -> np.ndarray:
     a_ub = np.block([[weighted, -np.ones((u.size, 1))], [-weighted, -np.ones((u.size, 1))]])
     b_ub = np.concatenate([-residual * weight, residual * weight])
     zero = np.zeros(size)
-    mono_a, mono_b = problem.monotone_rows(zero, u)  # on the points kept
-    # At a = 0 the linearized constraints are exact for polynomials; for rationals they
-    # are a first approximation, enforced exactly by the next stage.
-    a_ub = np.concatenate([a_ub, np.concatenate([mono_a, np.zeros((mono_a.shape[0], 1))], 1)])
-    b_ub = np.concatenate([b_ub, mono_b])
     cost = np.zeros(size + 1)
     cost[-1] = 1.0
     bounds = [(None, None)] * size + [(0.0, None)]
-    result = optimize.linprog(cost, A_ub=a_ub, b_ub=b_ub, bounds=bounds, method="highs")
-    if result.status != 0:
-        return _taylor_start(problem)
-    return np.asarray(result.x[:size])
+    start = _taylor_start(problem)
+    for _ in range(TURN_RETRIES):
+        mono_a, mono_b = problem.monotone_rows(zero, u)  # on the points kept
+        # At a = 0 the linearized constraints are exact for polynomials; for rationals they
+        # are a first approximation, enforced exactly by the next stage.
+        result = optimize.linprog(
+            cost,
+            A_ub=np.concatenate([a_ub, np.concatenate([mono_a, np.zeros((len(mono_a), 1))], 1)]),
+            b_ub=np.concatenate([b_ub, mono_b]),
+            bounds=bounds,
+            method="highs",
+        )
+        if result.status != 0:
+            break
+        start = np.asarray(result.x[:size])
+        if not problem.held_at_turn(start):  # else: again, with the turn held
+            break
+    return start
 
 
 def _taylor_start(problem: _Problem) -> np.ndarray:
@@ -295,6 +419,10 @@ def _taylor_start(problem: _Problem) -> np.ndarray:
     return np.array(series)
 
 
+# How many times one SLP run (or linear start) holds a turn and tries again.
+TURN_RETRIES = 8
+
+
 def _max_error(problem, a, u) -> float:
     with np.errstate(all="ignore"):
         e = problem.error(a, u)
@@ -304,21 +432,30 @@ def _max_error(problem, a, u) -> float:
 def _feasible(problem, a, u) -> bool:
     rows, limits = problem.monotone_rows(np.asarray(a, float), u)
     # The constraints of a zero step: the current point itself.
-    return bool(np.all(limits >= -1e-12))
+    return bool(np.all(limits >= -1e-12)) and problem.admissible(np.asarray(a, float))
 
 
 def _slp(
-    problem: _Problem, a: np.ndarray, u: np.ndarray, iterations: int = 40, radius: float = 0.25
+    problem: _Problem,
+    a: np.ndarray,
+    u: np.ndarray,
+    iterations: int = 40,
+    radius: float = 0.25,
+    enough: float = 0.0,
 ):
     """Sequential linear programming with a trust region (``radius``, relative to each
-    coefficient), from ``a``, on the points ``u``."""
+    coefficient), from ``a``, on the points ``u``; a step is kept only where the error
+    falls and the result stays :meth:`~_Problem.admissible`; it stops once the error is at
+    or under ``enough``."""
     best = _max_error(problem, a, u)
     size = a.size
     stalls = 0
+    turns_held = 0
     for _ in range(iterations):
         with np.errstate(all="ignore"):
-            e, jacobian = problem.error(a, u, with_jacobian=True)
+            e, (jacobian, _) = problem.error(a, u, with_jacobian=True)
         mono_a, mono_b = problem.monotone_rows(a, u)
+        bound_a, bound_b = problem.bound_rows(a)
         # In units of the current error, so that HiGHS's tolerances (1e-7) stay far below
         # the errors it weighs, which reach 1e-8 and less.
         unit = best if best > 0.0 else 1.0
@@ -328,9 +465,10 @@ def _slp(
                 [jacobian, -np.ones((u.size, 1))],
                 [-jacobian, -np.ones((u.size, 1))],
                 [mono_a, np.zeros((mono_a.shape[0], 1))],
+                [bound_a, np.zeros((bound_a.shape[0], 1))],
             ]
         )
-        b_ub = np.concatenate([-e, e, mono_b])
+        b_ub = np.concatenate([-e, e, mono_b, bound_b])
         scale = np.maximum(np.abs(a), 1e-3)
         bounds = [(-radius * s, radius * s) for s in scale] + [(0.0, None)]
         cost = np.zeros(size + 1)
@@ -349,13 +487,16 @@ def _slp(
             continue
         candidate = a + step
         error = _max_error(problem, candidate, u)
-        if error < best:
+        if error < best and turns_held < TURN_RETRIES and problem.held_at_turn(candidate):
+            turns_held += 1
+            continue  # the same step again, the turn held
+        if error < best and problem.admissible(candidate):
             gain = (best - error) / best if best > 0 else 0.0
             a, best = candidate, error
             if np.max(np.abs(step) / scale) > 0.5 * radius:
                 radius = min(radius * 2.0, 4.0)
             stalls = stalls + 1 if gain < 1e-9 else 0
-            if stalls >= 2:
+            if stalls >= 2 or best <= enough:
                 break
         else:
             radius *= 0.25
@@ -364,11 +505,13 @@ def _slp(
     return a, best
 
 
-def _local_extrema(problem, a, points: int = 4001) -> np.ndarray:
-    """The local extrema of the error, on a fine grid, refined by a bounded scalar search."""
-    u = problem.grid(points)
+def _local_extrema(problem, a, points: int = 4001, criterion=None) -> np.ndarray:
+    """The local extrema of the error (under ``criterion``, by default the problem's), on a
+    fine grid, refined by a bounded scalar search."""
+    whole = criterion is not None and criterion != problem.criterion
+    u = problem.grid(points, whole=whole or criterion == "absolute")
     cut = problem.cut_u(a)
-    e = np.abs(problem.error(a, u, cut=cut))
+    e = np.abs(problem.error(a, u, cut=cut, criterion=criterion))
     inner = np.flatnonzero((e[1:-1] >= e[:-2]) & (e[1:-1] >= e[2:])) + 1
     indices = np.unique(np.concatenate([inner, [0, u.size - 1]]))
     top = indices[np.argsort(e[indices])[::-1][: 3 * (problem.size + 2)]]
@@ -377,8 +520,12 @@ def _local_extrema(problem, a, points: int = 4001) -> np.ndarray:
         low, high = u[max(i - 1, 0)], u[min(i + 1, u.size - 1)]
         if high <= low:
             continue
+
+        def negative(v):
+            return -abs(float(problem.error(a, np.array([v]), cut=cut, criterion=criterion)[0]))
+
         result = optimize.minimize_scalar(
-            lambda v: -abs(float(problem.error(a, np.array([v]), cut=cut)[0])),
+            negative,
             bounds=(low, high),
             method="bounded",
             options={"xatol": 1e-13 * (high - low)},
@@ -388,19 +535,50 @@ def _local_extrema(problem, a, points: int = 4001) -> np.ndarray:
 
 
 def _solve(problem: _Problem, start=None) -> tuple[np.ndarray, float]:
+    """The fit from the linear start (or ``start``): ``(a, error)``, the error ``inf``
+    where neither start is :meth:`~_Problem.admissible` (under a bound, see
+    :func:`fit_from_starts`)."""
     u = problem.grid(257)
     a = _linear_start(problem, u) if start is None else np.asarray(start, dtype=float)
-    if not _feasible(problem, a, u) or not math.isfinite(_max_error(problem, a, u)):
-        a = _taylor_start(problem) if problem.family != "spherical-gaussian" else a
+    if not _feasible(problem, a, u) and problem.bound is not None:
+        a = _within_bound(problem, a)
+    if not _feasible(problem, a, u) and start is not None:
+        a = _linear_start(problem, u)
+        if not _feasible(problem, a, u) and problem.bound is not None:
+            a = _within_bound(problem, a)
+    if not _feasible(problem, a, u):
+        return a, math.inf
     # A start from a neighbouring fit is close: a small trust region first.
     radius = 0.25 if start is None else 0.02
     a, _ = _slp(problem, a, u, radius=radius)
     for _ in range(2):
         u = np.unique(np.concatenate([u, _local_extrema(problem, a)]))
+        if problem.bound is not None:
+            extrema = _local_extrema(problem, a, criterion="absolute")
+            problem.bound_u = np.unique(np.concatenate([problem.bound_grid, extrema]))
         a, _ = _slp(problem, a, u, radius=0.02)
+    problem.bound_u = problem.bound_grid
     return a, _max_error(problem, a, u)
 
 
+def _within_bound(problem: _Problem, a) -> np.ndarray:
+    """``a`` moved under the bound by steps that lower the absolute error (from a start
+    that the bound alone refuses, such as the fit of a neighbouring ``n``); ``a`` itself
+    where it is not continuous or no such steps reach the bound."""
+    a = np.asarray(a, dtype=float)
+    absolute = _Problem(
+        problem.family, problem.degrees, problem.squarings, problem.n, "absolute", SCALE_EPICENTER
+    )
+    if not absolute.admissible(a):
+        return a
+    moved, _ = _slp(absolute, a, absolute.grid(257), radius=0.02, enough=0.999 * problem.bound)
+    return moved
+
+
+# The polish of a bounded relative fit: the bound a little inside, and the penalty per
+# unit of excess over it.
+BOUND_MARGIN = 1e-7
+BOUND_PENALTY = 1e3
 # Nelder-Mead's polish of an absolute fit: at most this many restarts, each of at most
 # POLISH_ITERATIONS evaluations per coefficient, while a restart gains more than
 # POLISH_GAIN of the error.
@@ -415,21 +593,38 @@ POLISH_SIZE = 4
 
 
 def _absolute_error(problem: _Problem, a, u) -> float:
-    """The largest absolute error on ``u`` and at the cut itself, past which the error is
-    $t^n$ (largest at the cut, which a grid only brackets); ``inf`` where not finite."""
-    if problem.family == "pow2-rational" and not _denominator_holds(problem, a):
+    """The largest error under the problem's criterion (absolute or display) on ``u`` and
+    at the cut itself, past which the error is that of $t^n$ (largest at the cut, which a
+    grid only brackets); ``inf`` where not finite or not :meth:`~_Problem.admissible` (a
+    lobe that would jump)."""
+    a = np.asarray(a, dtype=float)
+    if not problem.admissible(a):
         return math.inf
-    cut = problem.cut_u(a)
-    with np.errstate(all="ignore"):
-        e = problem.error(a, u, cut=cut)
-    if not np.all(np.isfinite(e)):
+    return problem.absolute_error(a, u, problem.criterion)
+
+
+def _objective(problem: _Problem, a, u) -> float:
+    """What the polish minimizes: :func:`_absolute_error` under the absolute and display
+    criteria; under the relative one the largest relative error on ``u``, ``inf`` where
+    ``a`` is not :meth:`~_Problem.admissible` (the bound broken, or a jump)."""
+    if problem.criterion != "relative":
+        return _absolute_error(problem, a, u)
+    a = np.asarray(a, dtype=float)
+    if problem.cut_height(a) > CUT_HEIGHT or (
+        problem.family == "pow2-rational" and not _denominator_holds(problem, a)
+    ):
         return math.inf
-    at_cut = problem.target(np.array([cut]))[0] if cut < problem.u_max else 0.0
-    return max(float(np.max(np.abs(e))), float(at_cut))
+    error = _max_error(problem, a, u)
+    if problem.bound is None:
+        return error
+    # The bound as a steep penalty, not a wall: a search that starts on it (where the
+    # bound is active, as it is at the fit) can then walk along it.
+    over = problem.absolute_error(a) / (problem.bound * (1.0 - BOUND_MARGIN)) - 1.0
+    return error + BOUND_PENALTY * max(over, 0.0)
 
 
 def _polish(problem: _Problem, a: np.ndarray, fine: np.ndarray) -> np.ndarray:
-    """A derivative-free search for a lower absolute error near ``a``, then the exchange.
+    """A derivative-free search for a lower error near ``a``, then the exchange.
 
     Under the absolute criterion the error jumps where the cut moves, which the linearized
     steps of :func:`_slp` do not see, so they can stop short of the nearest minimum (see
@@ -439,12 +634,12 @@ def _polish(problem: _Problem, a: np.ndarray, fine: np.ndarray) -> np.ndarray:
     new extrema finishes. The result is kept only where it is better on ``fine``.
     """
     grid = problem.grid(POLISH_POINTS)
-    best_a, best = a, _absolute_error(problem, a, grid)
+    best_a, best = a, _objective(problem, a, grid)
     if not math.isfinite(best) or best <= POLISH_FLOOR:
         return a
     for _ in range(POLISH_RESTARTS):
         result = optimize.minimize(
-            lambda c: _absolute_error(problem, c, grid),
+            lambda c: _objective(problem, c, grid),
             best_a,
             method="Nelder-Mead",
             options={"xatol": 1e-12, "fatol": 1e-6 * best, "maxfev": POLISH_ITERATIONS * a.size},
@@ -456,8 +651,8 @@ def _polish(problem: _Problem, a: np.ndarray, fine: np.ndarray) -> np.ndarray:
             break
     u = np.unique(np.concatenate([problem.grid(257), _local_extrema(problem, best_a)]))
     finished, _ = _slp(problem, best_a, u, radius=0.02)
-    polished = min((finished, best_a), key=lambda c: _absolute_error(problem, c, fine))
-    if _absolute_error(problem, polished, fine) < _absolute_error(problem, a, fine):
+    polished = min((finished, best_a), key=lambda c: _objective(problem, c, fine))
+    if _objective(problem, polished, fine) < _objective(problem, a, fine):
         return polished
     return a
 
@@ -498,6 +693,7 @@ def fit_family(
     squarings: int = 0,
     criterion: str = "relative",
     epicenter: float = EPICENTER,
+    bound=MAX_ABSOLUTE_ERROR,
 ) -> FamilyFit:
     r"""The minimax member of ``family`` for ``n``, ``degrees``, ``squarings``, ``criterion``.
 
@@ -517,18 +713,26 @@ def fit_family(
         all of $[0, 1]$).
     epicenter
         The epicenter's lower bound $y_e$, in [1e-10, 1) (used by ``"relative"`` only).
+    bound
+        ``"relative"`` only: the largest $|f - t^n|$ allowed on all of [0, 1], in (0, 1]
+        (default one 8-bit step), or ``None`` for none. Where the form cannot meet it, the
+        fit holds :data:`BOUND_SLACK` times the smallest bound it meets and sets
+        :attr:`FamilyFit.least_bound`.
+
+    Every fit is continuous: its base decreases until it meets 0 or until its power is at
+    most :data:`~specshade.defaults.CUT_HEIGHT`, where it is cut.
 
     Returns
     -------
     FamilyFit
-        Coefficients in $x = 1 - t$, the cut, and the error measured on the lobe's own
+        Coefficients in $x = 1 - t$, the cut, and the errors measured on the lobe's own
         formula (:func:`measure_lobe`). Fits are cached.
 
     Raises
     ------
     ValueError
-        For an unknown family or criterion, or degrees, squarings, ``n`` or ``epicenter``
-        outside their ranges.
+        For an unknown family or criterion, or degrees, squarings, ``n``, ``epicenter`` or
+        ``bound`` outside their ranges.
 
     Examples
     --------
@@ -551,16 +755,37 @@ def fit_family(
         )
     criterion = check_criterion(criterion)
     epicenter = validate_epicenter(epicenter) if criterion == "relative" else SCALE_EPICENTER
-    return _fit_cached(family, n, degrees, int(squarings), criterion, epicenter)
+    bound = check_bound(bound) if criterion == "relative" else None
+    return _fit_cached(family, n, degrees, int(squarings), criterion, epicenter, bound)
+
+
+check_bound = check_bound_option
 
 
 @lru_cache(maxsize=4096)
-def _fit_cached(family, n, degrees, squarings, criterion, epicenter) -> FamilyFit:
-    return fit_from_starts(family, n, degrees, squarings, criterion, epicenter)[0]
+def _fit_cached(family, n, degrees, squarings, criterion, epicenter, bound) -> FamilyFit:
+    return fit_from_starts(family, n, degrees, squarings, criterion, epicenter, bound=bound)[0]
+
+
+# A bound counts as held where the largest absolute error measured is at most the bound times
+# (1 + this): errors are measured to about 4 significant digits or better.
+BOUND_RTOL = 1e-4
+# Where a relative fit cannot hold the bound asked for, it holds the smallest bound its form
+# meets (the absolute fit's error) times this.
+BOUND_SLACK = 1.01
 
 
 def fit_from_starts(
-    family, n, degrees, squarings, criterion, epicenter, starts=(), relative_start: bool = True
+    family,
+    n,
+    degrees,
+    squarings,
+    criterion,
+    epicenter,
+    starts=(),
+    relative_start: bool = True,
+    bound=MAX_ABSOLUTE_ERROR,
+    polish: bool = True,
 ):
     """``(FamilyFit, scaled coefficients, scaled relative coefficients)``: the best of the
     fits from the linear start and from each of ``starts`` (scaled coefficients of a
@@ -569,32 +794,88 @@ def fit_from_starts(
     Under the absolute criterion the cut makes the problem non-smooth, with local minima;
     the relative fit (smooth, in the same scaled variable) is one more start (unless
     ``relative_start`` is false), and the best of all is kept and polished (step 4 of the
-    module notes, for four coefficients or more).
+    module notes, for four coefficients or more, unless ``polish`` is false).
+
+    Under the relative criterion ``bound`` (``None``: none) holds $|f - t^n|$ on [0, 1],
+    and the absolute fit is one more start (unless ``relative_start`` is false); where the
+    form cannot meet the bound, the fit holds :data:`BOUND_SLACK` times the smallest bound
+    it meets, and says so (:attr:`FamilyFit.least_bound`).
     """
-    problem = _Problem(family, degrees, squarings, n, criterion, epicenter)
+    bound = bound if criterion == "relative" else None
+    problem = _Problem(family, degrees, squarings, n, criterion, epicenter, bound)
     relative_a = None
     candidates = [_solve(problem)] if not any(s is not None for s in starts) else []
     for start in starts:
         if start is not None:
             candidates.append(_solve(problem, start))
-    if criterion == "absolute" and relative_start:
+    if criterion != "relative" and relative_start:
         relative = _Problem(family, degrees, squarings, n, "relative", SCALE_EPICENTER)
         relative_a = _solve(relative, starts[1] if len(starts) > 1 else None)[0]
         candidates.append(_solve(problem, relative_a))
+    absolute = None
+    if bound is not None and relative_start:
+        # Under a bound the relative problem has local minima; the absolute fit (which
+        # meets the smallest bound the form can) is one more start, and often the best.
+        absolute, absolute_a, _ = fit_from_starts(
+            family, n, degrees, squarings, "absolute", SCALE_EPICENTER, polish=False
+        )
+        candidates.append(_solve(problem, absolute_a))
     fine = problem.grid(4001)
-    a = min((c[0] for c in candidates), key=lambda c: _max_error(problem, c, fine))
-    if criterion == "absolute" and problem.size >= POLISH_SIZE:
+    held = [c[0] for c in candidates if math.isfinite(c[1]) and problem.admissible(c[0])]
+    least_bound = None
+    if not held and bound is not None:
+        # No start meets the bound: start from the absolute fit, which holds the smallest
+        # bound the form meets; where that is over the bound, hold it instead.
+        absolute, absolute_a, _ = fit_from_starts(
+            family, n, degrees, squarings, "absolute", SCALE_EPICENTER
+        )
+        if absolute.error > bound:
+            least_bound = absolute.error
+            bound = BOUND_SLACK * least_bound
+            problem = _Problem(family, degrees, squarings, n, criterion, epicenter, bound)
+        a, error = _solve(problem, absolute_a)
+        held = [a] if math.isfinite(error) and problem.admissible(a) else []
+        if not held and problem.admissible(absolute_a):
+            held = [absolute_a]
+    if not held:
+        raise RuntimeError(
+            f"no continuous {family} fit of degrees {degrees} with {squarings} squarings "
+            f"found for n = {n} ({criterion})"
+        )
+    if polish and problem.bound is not None:
+        # Under a bound the relative problem is non-smooth (past the cut the error is t^n
+        # itself) and has local minima: on demand every start is polished and the best
+        # kept; along a table's chain, which carries its minimum from row to row, the best.
+        if not any(s is not None for s in starts):
+            held = [_polish(problem, c, fine) for c in held]
+        else:
+            held = [_polish(problem, min(held, key=lambda c: _max_error(problem, c, fine)), fine)]
+    a = min(held, key=lambda c: _max_error(problem, c, fine))
+    if polish and criterion != "relative" and problem.size >= POLISH_SIZE:
+        # Under the absolute and display criteria the cut makes the problem non-smooth.
         a = _polish(problem, a, fine)
     coefficients = problem.in_x(a)
     cut = cut_point(family, degrees, coefficients, 1.0)
-    error = measure_lobe(
-        lambda t: family_lobe(family, degrees, squarings, coefficients, cut, 1.0 - t),
+
+    def lobe(t):
+        return family_lobe(family, degrees, squarings, coefficients, cut, 1.0 - t)
+
+    error = measure_lobe(lobe, n, criterion, epicenter)
+    absolute_error = error if criterion == "absolute" else measure_lobe(lobe, n, "absolute")
+    display_error = error if criterion == "display" else measure_lobe(lobe, n, "display")
+    fit = FamilyFit(
+        family,
         n,
+        degrees,
+        squarings,
         criterion,
         epicenter,
+        coefficients,
+        cut,
+        error,
+        absolute_error,
+        bound,
+        least_bound,
+        display_error,
     )
-    return (
-        FamilyFit(family, n, degrees, squarings, criterion, epicenter, coefficients, cut, error),
-        a,
-        relative_a,
-    )
+    return fit, a, relative_a

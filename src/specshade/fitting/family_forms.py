@@ -12,6 +12,7 @@ import math
 import numpy as np
 from scipy import optimize
 
+from .._srgb import display_steps
 from .._validation import validate_exponent
 from ..defaults import EPICENTER
 from ..forms.families import check_criterion_option as check_criterion
@@ -143,7 +144,8 @@ def family_lobe(family, degrees, squarings, coefficients, cut, x):
 
 def measurement_grid(n: float, criterion: str, epicenter: float = EPICENTER, points: int = 8193):
     """Cosines on which :func:`measure_lobe` looks for the largest error: the epicenter
-    (relative), or all of [0, 1] with most points where the lobe lives (absolute)."""
+    (relative), or all of [0, 1] with most points where the lobe lives (absolute,
+    display)."""
     if criterion == "relative":
         low = epicenter ** (1.0 / n)
         return 1.0 - (1.0 - low) * np.linspace(0.0, 1.0, points)
@@ -156,8 +158,10 @@ def measure_lobe(lobe, n, criterion: str = "relative", epicenter: float = EPICEN
     r"""The largest error of ``lobe(t)`` (float64 in, float64 out) against $t^n$.
 
     ``"relative"``: $\max |f/t^n - 1|$ on $t \in [y_e^{1/n}, 1]$; ``"absolute"``:
-    $\max |f - t^n|$ on $[0, 1]$. The largest values of a dense grid are refined by a
-    bounded scalar search between their neighbours.
+    $\max |f - t^n|$ on $[0, 1]$; ``"display"``: the largest difference in 8-bit sRGB steps,
+    $255 \max |S(f) - S(t^n)|$ on $[0, 1]$ with $S$ the sRGB encoding (IEC 61966-2-1),
+    the highlight alone on black as a display shows it. The largest values of a dense grid
+    are refined by a bounded scalar search between their neighbours.
 
     Parameters
     ----------
@@ -195,7 +199,11 @@ def measure_lobe(lobe, n, criterion: str = "relative", epicenter: float = EPICEN
         with np.errstate(all="ignore"):
             f = np.asarray(lobe(t), dtype=float)
             y = t**n
-            return np.abs(f / y - 1.0) if criterion == "relative" else np.abs(f - y)
+            if criterion == "relative":
+                return np.abs(f / y - 1.0)
+            if criterion == "display":
+                return np.where(np.isfinite(f), display_steps(f, y), np.inf)
+            return np.abs(f - y)
 
     t = measurement_grid(n, criterion, epicenter)
     e = error(t)

@@ -36,10 +36,13 @@ from pathlib import Path
 
 import numpy as np
 
+from .._cluster import on_cluster
 from .._files import write_json
 from .._validation import clamp_cosine
+from ..defaults import CUT_HEIGHT, MAX_ABSOLUTE_ERROR
 from ..forms.base import frozen_value
 from ..forms.families import (
+    check_bound_option,
     pow2_poly_form,
     pow2_rational_form,
     spherical_gaussian_form,
@@ -58,6 +61,7 @@ from .families import (
     measurement_grid,
     scaled_coefficients,
 )
+from .family_forms import cut_height
 
 FAMILY_TABLE_FILE = "families.json"
 FAMILY_TABLE_N = tuple(range(1, 1025))
@@ -65,15 +69,18 @@ STORED_DIGITS = 12
 # Under the absolute criterion, every this many n the chain is also restarted from the
 # relative fit (and wherever its error jumps by more than 2 %).
 RESTART_EVERY = 32
+# Along a column the absolute fits of four coefficients are polished (Nelder-Mead, see
+# specshade.fitting.families) every this many n; the rows between start from a polished one.
+POLISH_EVERY = 4
 
 
 def table_columns() -> list[tuple]:
     """``(family, degrees, squarings, criterion)`` of every shipped column."""
-    columns: list[tuple] = [("pow2-poly", (d,), 4 - d, "relative") for d in (3, 4)]
+    columns: list[tuple] = [("pow2-poly", (3,), 1, "relative")]
     columns += [("pow2-poly", (d,), 5 - d, "absolute") for d in (3, 4)]
     columns += [("pow2-poly", (4,), 0, "absolute")]
-    columns += [("pow2-rational", (1, 1), 4, criterion) for criterion in CRITERIA]
-    columns += [("spherical-gaussian", (), 0, criterion) for criterion in CRITERIA]
+    columns += [("pow2-rational", (1, 1), 4, criterion) for criterion in CRITERIA[:2]]
+    columns += [("spherical-gaussian", (), 0, criterion) for criterion in CRITERIA[:2]]
     return columns
 
 
@@ -93,53 +100,84 @@ def _rounded(value: float) -> float:
 
 
 def fit_column(column: tuple, n_values=FAMILY_TABLE_N) -> dict:
-    """One column: the coefficients, cut and error of each ``n`` of ``n_values``, each fit
+    """One column: the coefficients, cut and errors of each ``n`` of ``n_values``, each fit
     started from the previous one (see the module notes). Coefficients are stored to
-    :data:`STORED_DIGITS` significant digits and the error is measured on them."""
+    :data:`STORED_DIGITS` significant digits and the errors are measured on them; a
+    relative column also stores, per row, the bound held (one 8-bit step, or
+    :data:`~specshade.fitting.families.BOUND_SLACK` times ``least_bound`` where the form
+    cannot meet it)."""
     family, degrees, squarings, criterion = column
-    coefficients: list = []
-    cuts: list = []
-    errors: list = []
+    rows: dict = {"coefficients": [], "cut": [], "error": [], "absolute_error": []}
+    if criterion == "relative":
+        rows.update(bound=[], least_bound=[])
     previous, previous_relative = None, None
     for index, n in enumerate(n_values):
         args = (family, float(n), degrees, squarings, criterion, SCALE_EPICENTER)
         fit, chained, relative = fit_from_starts(
-            *args, (previous, previous_relative), relative_start=index % RESTART_EVERY == 0
+            *args,
+            (previous, previous_relative),
+            relative_start=index % RESTART_EVERY == 0,
+            polish=index % POLISH_EVERY == 0,
         )
         if (
             criterion == "absolute"
             and index % RESTART_EVERY
-            and errors
-            and (fit.error > 1.02 * errors[-1])
+            and rows["error"]
+            and (fit.error > 1.02 * rows["error"][-1])
         ):
             # A jump: the chain may have slid into a worse local minimum; start afresh.
             fit, chained, relative = fit_from_starts(*args, (chained,))
+        stored = tuple(_rounded(c) for c in fit.coefficients)
+        if _stored_jumps(family, degrees, squarings, stored):
+            # Rounded to STORED_DIGITS, a base that nearly touched 0 slope now turns high:
+            # fit afresh, from the linear start alone.
+            fit, chained, relative = fit_from_starts(*args)
+            stored = tuple(_rounded(c) for c in fit.coefficients)
         previous = chained
         previous_relative = relative if relative is not None else previous_relative
-        stored = tuple(_rounded(c) for c in fit.coefficients)
         cut = cut_point(family, degrees, stored, 1.0)
-        error = measure_lobe(
-            lambda t: family_lobe(family, degrees, squarings, stored, cut, 1.0 - t),
-            float(n),
-            criterion,
-            SCALE_EPICENTER,
-        )
-        coefficients.append(list(stored))
-        cuts.append(cut)
-        errors.append(error)
-    return {"coefficients": coefficients, "cut": cuts, "error": errors}
+
+        def lobe(t, stored=stored, cut=cut):
+            return family_lobe(family, degrees, squarings, stored, cut, 1.0 - t)
+
+        rows["coefficients"].append(list(stored))
+        rows["cut"].append(cut)
+        rows["error"].append(measure_lobe(lobe, float(n), criterion, SCALE_EPICENTER))
+        rows["absolute_error"].append(measure_lobe(lobe, float(n), "absolute"))
+        if criterion == "relative":
+            rows["bound"].append(fit.bound)
+            rows["least_bound"].append(fit.least_bound)
+    return rows
 
 
-def generate_family_tables(n_values=FAMILY_TABLE_N, n_jobs: int = -1, columns=None) -> dict:
+def _stored_jumps(family, degrees, squarings, stored) -> bool:
+    """Whether stored coefficients cut the base higher than the fitter allows."""
+    if family == "spherical-gaussian":
+        return False
+    cut = cut_point(family, degrees, stored, 1.0)
+    return cut_height(family, degrees, squarings, stored, cut) > CUT_HEIGHT * (1.0 + 1e-6)
+
+
+def generate_family_tables(
+    n_values=FAMILY_TABLE_N, n_jobs: int = -1, columns=None, scheduler: str | None = None
+) -> dict:
     """Fit every shipped column afresh, one joblib task per column (``n_jobs`` as in
-    :class:`joblib.Parallel`; wrap the call in ``joblib.parallel_backend("dask")`` to run
-    it on a Dask cluster)."""
+    :class:`joblib.Parallel`), locally or, given the address of a Dask ``scheduler``, on
+    that cluster's workers (:func:`specshade._cluster.on_cluster`): the same columns, bit
+    for bit.
+
+    Raises
+    ------
+    ValueError
+        Where the scheduler cannot be reached.
+    """
     from joblib import Parallel, delayed
 
     columns = table_columns() if columns is None else list(columns)
-    results = Parallel(n_jobs=n_jobs)(
-        delayed(fit_column)(column, tuple(n_values)) for column in columns
-    )
+    with on_cluster(scheduler):
+        results = Parallel(n_jobs=n_jobs)(
+            delayed(fit_column)(column, tuple(n_values)) for column in columns
+        )
     tables: dict = {"epicenter": SCALE_EPICENTER, "n": [int(n) for n in n_values], "columns": {}}
     for column, result in zip(columns, results):
         tables["columns"][column_key(*column)] = result
@@ -195,6 +233,9 @@ def tabulated(family, n, degrees, squarings, criterion, epicenter=SCALE_EPICENTE
         coefficients,
         column["cut"][row],
         column["error"][row],
+        column["absolute_error"][row],
+        column["bound"][row] if criterion == "relative" else None,
+        column["least_bound"][row] if criterion == "relative" else None,
     )
 
 
@@ -205,13 +246,15 @@ def fitted_family(
     squarings: int = 0,
     criterion: str = "relative",
     epicenter: float = SCALE_EPICENTER,
+    bound=MAX_ABSOLUTE_ERROR,
 ) -> FamilyFit:
     """The shipped fit where the tables cover the case, else :func:`fit_family` (cached).
 
     Parameters
     ----------
-    family, n, degrees, squarings, criterion, epicenter
-        As for :func:`specshade.fitting.families.fit_family`.
+    family, n, degrees, squarings, criterion, epicenter, bound
+        As for :func:`specshade.fitting.families.fit_family`; the shipped relative fits
+        hold the default bound (one 8-bit step).
 
     Returns
     -------
@@ -225,18 +268,29 @@ def fitted_family(
     Examples
     --------
     >>> fit = fitted_family("pow2-poly", 256, (3,), 1, "relative")
-    >>> fit.error < 5e-6, fit.cut > 1 - 0.6 ** (1 / 256)
+    >>> fit.absolute_error <= fit.bound == 1 / 255, fit.cut > 1 - 0.6 ** (1 / 256)
     (True, True)
     """
-    entry = tabulated(family, n, degrees, squarings, criterion, epicenter)
-    if entry is not None and math.isfinite(entry.error):
-        return entry
-    fit = fit_family(family, n, degrees, squarings, criterion, epicenter)
-    near = _nearest_row(family, fit.n, fit.degrees, squarings, fit.criterion, fit.epicenter)
+    bound = check_bound_option(bound) if criterion == "relative" else None
+    if bound == MAX_ABSOLUTE_ERROR or criterion != "relative":
+        entry = tabulated(family, n, degrees, squarings, criterion, epicenter)
+        if entry is not None and math.isfinite(entry.error):
+            return entry
+    fit = fit_family(family, n, degrees, squarings, criterion, epicenter, bound)
+    near = None
+    if bound == MAX_ABSOLUTE_ERROR or criterion != "relative":
+        near = _nearest_row(family, fit.n, fit.degrees, squarings, fit.criterion, fit.epicenter)
     if near is None:
         return fit
     started = _fit_from_row(family, fit.n, fit.degrees, squarings, fit.criterion, near)
-    return started if started.error < fit.error else fit
+    return started if _better(started, fit) else fit
+
+
+def _better(one: FamilyFit, other: FamilyFit) -> bool:
+    """Whether ``one`` holds a bound as tight as ``other``'s and errs less."""
+    if (one.least_bound or 0.0) != (other.least_bound or 0.0):
+        return (one.least_bound or 0.0) < (other.least_bound or 0.0)
+    return one.error < other.error
 
 
 def _nearest_row(family, n, degrees, squarings, criterion, epicenter):
@@ -423,6 +477,29 @@ def check_runtime_epicenter(family: str, criterion: str, epicenter) -> None:
             f"option epicenter = {epicenter:g}: with a run-time n, {family} takes the shipped "
             f"fits, epicenter {SCALE_EPICENTER:g}"
         )
+
+
+def check_runtime_bound(family: str, criterion: str, bound) -> None:
+    """The shipped relative fits hold the default bound (one 8-bit step); with a run-time
+    ``n`` any other is refused."""
+    bound = check_bound_option(bound)
+    if criterion == "relative" and bound != MAX_ABSOLUTE_ERROR:
+        raise ValueError(
+            f"option max_absolute_error = {bound!r}: with a run-time n, {family} takes the "
+            f"shipped fits, which hold |f - t^n| <= 1/255"
+        )
+
+
+def fit_bounds(fit: FamilyFit) -> dict:
+    """A fit's absolute error and, for a relative fit, the bound it holds and (where the
+    bound asked for was out of the form's reach) the smallest it meets: the parameters that
+    :func:`specshade.lobes.prepare` reports beside ``error``."""
+    found: dict = {"absolute_error": fit.absolute_error}
+    if fit.criterion == "relative":
+        found["max_absolute_error"] = fit.bound
+        if fit.least_bound is not None:
+            found["least_bound"] = fit.least_bound
+    return found
 
 
 def _percent_or_steps(error: float, criterion: str) -> str:

@@ -159,6 +159,39 @@ def max_absolute_error(prepared: Prepared, n: float) -> float:
     return measure_lobe(lobe, n, "absolute")
 
 
+def max_display_error(prepared: Prepared, n: float) -> float:
+    r"""The largest difference on a display, in 8-bit sRGB steps, between the lobe and
+    $t^n$ on [0, 1]: $255 \max_t |S(f(t)) - S(t^n)|$, $S$ the sRGB encoding (IEC
+    61966-2-1), the lobe clamped to [0, 1]. The highlight alone on a black surface, as a
+    display shows it; half a step is lossless.
+
+    Parameters
+    ----------
+    prepared : Prepared
+        The method made ready for ``n`` (:func:`specshade.lobes.prepare`).
+    n : float
+        The exponent of the reference $t^n$, in [1, 1024].
+
+    Returns
+    -------
+    float
+        The largest display error in steps, in [0, 255] (``inf`` where not finite).
+
+    Examples
+    --------
+    >>> from specshade.lobes import prepare
+    >>> max_display_error(prepare("exact", 8), 8)
+    0.0
+    """
+
+    def lobe(t):
+        with np.errstate(all="ignore"):
+            value = np.asarray(prepared.formula(t, *prepared.args), dtype=np.float64)
+        return np.clip(value, 0.0, 1.0)
+
+    return measure_lobe(lobe, n, "display")
+
+
 def monotonicity_grid(n: float, epicenter: float = EPICENTER) -> np.ndarray:
     """Cosines on which monotonicity is checked: all of [0, 1], dense where the lobe lives.
 

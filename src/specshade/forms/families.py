@@ -14,7 +14,7 @@ from .._ops import jitable, literal, where_less
 from .._validation import validate_choice, validate_epicenter
 from .primitives import check_integer_option, horner, square_repeatedly
 
-CRITERIA = ("relative", "absolute")
+CRITERIA = ("relative", "absolute", "display")
 
 
 @jitable
@@ -46,8 +46,29 @@ def spherical_gaussian_form(t, rate):
 
 
 def check_criterion_option(criterion) -> str:
-    """``criterion`` if it is ``"relative"`` or ``"absolute"``, else a ``ValueError``."""
+    """``criterion`` if it is ``"relative"``, ``"absolute"`` or ``"display"``, else a
+    ``ValueError``."""
     return validate_choice(criterion, CRITERIA, "option criterion")
+
+
+def check_bound_option(bound):
+    """``max_absolute_error`` as a float in (0, 1], or ``None`` (no bound); else a
+    ``ValueError`` that names it.
+
+    Examples
+    --------
+    >>> check_bound_option(0.5), check_bound_option(None)
+    (0.5, None)
+    """
+    if bound is None:
+        return None
+    message = f"option max_absolute_error = {bound!r} must be a number in (0, 1], or None"
+    if isinstance(bound, bool) or not isinstance(bound, (int, float, np.integer, np.floating)):
+        raise ValueError(message)
+    value = float(bound)
+    if not (0.0 < value <= 1.0):
+        raise ValueError(message)
+    return value
 
 
 def check_family_options(criterion, epicenter, squarings, low: int, high: int):

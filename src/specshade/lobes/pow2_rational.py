@@ -42,16 +42,23 @@ Schlick (1994); the source paper's formula (4), reconstructed, which it generali
 
 from __future__ import annotations
 
-from ..defaults import EPICENTER, MAX_SQUARINGS
+from ..defaults import EPICENTER, MAX_ABSOLUTE_ERROR, MAX_SQUARINGS
 from ..fitting.family_tables import (
+    check_runtime_bound,
     check_runtime_epicenter,
     column_notes,
     column_runtime,
+    fit_bounds,
     fitted_family,
     tabulated_runtime_columns,
 )
 from ..forms.base import LobeMethod, Prepared, RuntimeForm
-from ..forms.families import check_family_options, high_first, pow2_rational_form
+from ..forms.families import (
+    check_bound_option,
+    check_family_options,
+    high_first,
+    pow2_rational_form,
+)
 from ..forms.primitives import check_integer_option, squaring_floor
 
 DEGREES = ((1, 1), (2, 1), (1, 2))
@@ -81,11 +88,13 @@ def _prepare(
     squarings: int | None = None,
     criterion: str = "relative",
     epicenter: float = EPICENTER,
+    max_absolute_error: float | None = MAX_ABSOLUTE_ERROR,
 ) -> Prepared:
     p, q, squarings, criterion, epicenter = _check_options(
         numerator_degree, denominator_degree, squarings, criterion, epicenter
     )
-    fit = fitted_family("pow2-rational", n, (p, q), squarings, criterion, epicenter)
+    bound = check_bound_option(max_absolute_error)
+    fit = fitted_family("pow2-rational", n, (p, q), squarings, criterion, epicenter, bound)
     numerator, denominator = fit.coefficients[:p], fit.coefficients[p:]
     return Prepared(
         pow2_rational_form,
@@ -104,6 +113,7 @@ def _prepare(
             "squarings": squarings,
             "criterion": criterion,
             "error": fit.error,
+            **fit_bounds(fit),
         },
     )
 
@@ -114,11 +124,13 @@ def _runtime(
     squarings: int | None = None,
     criterion: str = "relative",
     epicenter: float = EPICENTER,
+    max_absolute_error: float | None = MAX_ABSOLUTE_ERROR,
 ) -> RuntimeForm:
     p, q, squarings, criterion, _ = _check_options(
         numerator_degree, denominator_degree, squarings, criterion, EPICENTER
     )
     check_runtime_epicenter(METHOD.name, criterion, epicenter)
+    check_runtime_bound(METHOD.name, criterion, max_absolute_error)
     columns = tabulated_runtime_columns(METHOD.name)
     if ((p, q), squarings, criterion) not in columns:
         accepted = "; ".join(
@@ -150,6 +162,7 @@ METHOD = LobeMethod(
         "squarings": None,
         "criterion": "relative",
         "epicenter": EPICENTER,
+        "max_absolute_error": MAX_ABSOLUTE_ERROR,
     },
     prepare=_prepare,
     description="(p(1-t)/q(1-t))^(2^j), p/q a fitted rational of degrees (1,1), (2,1), (1,2)",

@@ -35,15 +35,18 @@ B. Karis, "Physically Based Shading on Mobile", Unreal Engine blog, 2014.
 
 from __future__ import annotations
 
-from ..defaults import EPICENTER
+from ..defaults import EPICENTER, MAX_ABSOLUTE_ERROR
 from ..fitting.family_tables import (
+    check_runtime_bound,
     check_runtime_epicenter,
     column_notes,
     column_runtime,
+    fit_bounds,
     fitted_family,
 )
 from ..forms.base import LobeMethod, Prepared, RuntimeForm
 from ..forms.families import (
+    check_bound_option,
     check_family_options,
     spherical_gaussian_form,
 )
@@ -57,23 +60,29 @@ def _prepare(
     rate: float | None = None,
     criterion: str = "relative",
     epicenter: float = EPICENTER,
+    max_absolute_error: float | None = MAX_ABSOLUTE_ERROR,
 ) -> Prepared:
     criterion, epicenter, _ = check_family_options(criterion, epicenter, 0, 0, 0)
+    bound = check_bound_option(max_absolute_error)
+    params: dict = {}
     if rate is None:
-        fit = fitted_family("spherical-gaussian", n, (), 0, criterion, epicenter)
-        rate, error = fit.coefficients[0], fit.error
+        fit = fitted_family("spherical-gaussian", n, (), 0, criterion, epicenter, bound)
+        rate = fit.coefficients[0]
+        params = {"error": fit.error, **fit_bounds(fit)}
     else:
-        rate, error = check_real_option("rate", rate, *RATE_RANGE), None
-    params = {"rate": rate, "criterion": criterion}
-    if error is not None:
-        params["error"] = error
+        rate = check_real_option("rate", rate, *RATE_RANGE)
+    params = {"rate": rate, "criterion": criterion, **params}
     return Prepared(spherical_gaussian_form, (rate,), params)
 
 
 def _runtime(
-    rate: float | None = None, criterion: str = "relative", epicenter: float = EPICENTER
+    rate: float | None = None,
+    criterion: str = "relative",
+    epicenter: float = EPICENTER,
+    max_absolute_error: float | None = MAX_ABSOLUTE_ERROR,
 ) -> RuntimeForm:
     criterion, _, _ = check_family_options(criterion, EPICENTER, 0, 0, 0)
+    check_runtime_bound(METHOD.name, criterion, max_absolute_error)
     if rate is not None:
         raise ValueError(
             "option rate is one lambda for one n: with a run-time n, spherical-gaussian takes "
@@ -92,7 +101,12 @@ METHOD = LobeMethod(
     reference="Lagarde (2012); Karis (2014), Unreal Engine's mobile PhongApprox; "
     "lambda minimax-fitted (specshade)",
     monotonic=True,
-    options={"rate": None, "criterion": "relative", "epicenter": EPICENTER},
+    options={
+        "rate": None,
+        "criterion": "relative",
+        "epicenter": EPICENTER,
+        "max_absolute_error": MAX_ABSOLUTE_ERROR,
+    },
     prepare=_prepare,
     description="exp2(lambda (t - 1)), lambda fitted: one multiplication, one exp2",
     free_parameter="rate",

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
+from .. import _srgb
 from .._files import write_bytes
 from .camera import Camera
 from .parallel import run_in_parallel
@@ -23,9 +24,9 @@ def _encode_one(value):
         return 0.0
     if value >= 1.0:
         return 1.0
-    if value <= 0.0031308:
-        return 12.92 * value
-    return 1.055 * value ** (1.0 / 2.4) - 0.055
+    if value <= _srgb.KNEE:
+        return _srgb.LINEAR_SLOPE * value
+    return _srgb.SCALE * value ** (1.0 / _srgb.GAMMA) - _srgb.OFFSET
 
 
 @njit(cache=True, nogil=True)

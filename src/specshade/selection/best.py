@@ -29,11 +29,11 @@ from .._validation import short_repr, validate_epicenter, validate_exponent
 from ..analysis.metrics import largest_step
 from ..analysis.opcount import operation_counts
 from ..codegen import fuse_multiply_add, trace_method
-from ..defaults import EPICENTER
-from ..fitting.families import measure_lobe
-from ..fitting.minimax import max_absolute_error
+from ..defaults import EPICENTER, MAX_ABSOLUTE_ERROR
+from ..fitting.families import BOUND_RTOL, measure_lobe
+from ..fitting.minimax import max_absolute_error, max_display_error
 from ..forms.base import thawed_value
-from ..forms.families import check_criterion_option
+from ..forms.families import check_bound_option, check_criterion_option
 from ..lobes import get_method, prepare
 from ..lobes.pow2_rational import DEGREES as RATIONAL_DEGREES
 
@@ -65,6 +65,9 @@ class BestResult:
         ``"relative"`` or ``"absolute"``, as passed to :func:`best`.
     epicenter : float
         The epicenter's lower bound $y_e$ the relative error was measured on.
+    bound : float or None
+        The bound on $|f - t^n|$ that the relative criterion held (``None``: none, and
+        under the other criteria).
     formula : str
         The method's formula, as its :class:`~specshade.LobeMethod` record writes it.
     params : dict
@@ -73,12 +76,17 @@ class BestResult:
         The largest $|f/t^n - 1|$ on the epicenter $t^n \ge y_e$.
     max_absolute_error : float
         The largest $|f - t^n|$ on [0, 1].
+    max_display_error : float
+        The largest difference on a display between the lobe and $t^n$ on [0, 1], in
+        8-bit sRGB steps (the highlight alone on black; half a step is lossless).
     operation_counts : dict
         Operations per evaluation by kind, as :func:`specshade.operation_counts` gives them,
         and ``fmas``.
     considered : list of dict
         Every candidate within the budget, best first: ``method``, ``options``, ``error``
-        (under the criterion) and ``multiplications``.
+        (under the criterion), ``max_absolute_error``, ``max_display_error``,
+        ``multiplications``, ``holds_bound`` (the relative criterion's bound; ``True``
+        under the others) and ``jumps`` (``None`` where it was not checked).
     """
 
     method: str
@@ -86,19 +94,23 @@ class BestResult:
     n: float
     criterion: str
     epicenter: float
+    bound: float | None
     formula: str
     params: dict
     max_relative_error: float
     max_absolute_error: float
+    max_display_error: float
     operation_counts: dict
     considered: list = field(default_factory=list)
 
     @property
     def error(self) -> float:
         """The error under :attr:`criterion`."""
-        return (
-            self.max_relative_error if self.criterion == "relative" else (self.max_absolute_error)
-        )
+        return {
+            "relative": self.max_relative_error,
+            "absolute": self.max_absolute_error,
+            "display": self.max_display_error,
+        }[self.criterion]
 
     def to_dict(self) -> dict:
         return {
@@ -107,10 +119,12 @@ class BestResult:
             "n": self.n,
             "criterion": self.criterion,
             "epicenter": self.epicenter,
+            "bound": self.bound,
             "formula": self.formula,
             "params": dict(self.params),
             "max_relative_error": self.max_relative_error,
             "max_absolute_error": self.max_absolute_error,
+            "max_display_error": self.max_display_error,
             "operation_counts": dict(self.operation_counts),
             "considered": [dict(item) for item in self.considered],
         }
@@ -128,12 +142,14 @@ def candidates(
     max_transcendentals: int = 0,
     criterion: str = "relative",
     epicenter: float = EPICENTER,
+    max_absolute_error: float | None = MAX_ABSOLUTE_ERROR,
 ) -> list[tuple[str, dict]]:
     """``(method, options)`` of every candidate whose formula fits the budget.
 
     Parameters
     ----------
     max_multiplications, max_divisions, max_transcendentals, criterion, epicenter
+    max_absolute_error
         As for :func:`best` (not checked here).
 
     Returns
@@ -148,6 +164,8 @@ def candidates(
     """
     m, d, s = max_multiplications, max_divisions, max_transcendentals
     family = {"criterion": criterion, "epicenter": epicenter}
+    if criterion == "relative":
+        family["max_absolute_error"] = max_absolute_error
     found: list[tuple[str, dict]] = []
     for j in range(0, min(m, 10) + 1):
         degree = min(4, m - j)
@@ -194,7 +212,8 @@ def fused_multiply_adds(method: str, n, **options) -> int:
     return fuse_multiply_add(trace_method(method, n, **options)).count("fma")
 
 
-def _measure(method: str, n: float, options: dict, epicenter: float) -> tuple[float, float]:
+def _measure(method: str, n: float, options: dict, epicenter: float) -> tuple:
+    """``(relative, absolute, display)`` errors of the candidate's lobe, clamped."""
     prepared = prepare(method, n, **options)
 
     def lobe(t):
@@ -202,7 +221,11 @@ def _measure(method: str, n: float, options: dict, epicenter: float) -> tuple[fl
             value = np.asarray(prepared.formula(t, *prepared.args), dtype=float)
         return np.clip(value, 0.0, 1.0)
 
-    return (measure_lobe(lobe, n, "relative", epicenter), max_absolute_error(prepared, n))
+    return (
+        measure_lobe(lobe, n, "relative", epicenter),
+        max_absolute_error(prepared, n),
+        max_display_error(prepared, n),
+    )
 
 
 def best(
@@ -213,6 +236,7 @@ def best(
     max_transcendentals: int = 0,
     criterion: str = "relative",
     epicenter: float = EPICENTER,
+    max_absolute_error: float | None = MAX_ABSOLUTE_ERROR,
 ) -> BestResult:
     r"""The most accurate lobe formula for exponent ``n`` within a budget of operations.
 
@@ -223,10 +247,21 @@ def best(
     max_multiplications, max_divisions, max_transcendentals
         The budget per pixel: integers in [0, 64]. Additions and comparisons are free.
     criterion
-        ``"relative"``: the largest $|f/t^n - 1|$ on the epicenter $t^n \ge$ ``epicenter``;
-        ``"absolute"``: the largest $|f - t^n|$ on all of $[0, 1]$.
+        ``"relative"``: the largest $|f/t^n - 1|$ on the epicenter $t^n \ge$ ``epicenter``,
+        under ``max_absolute_error`` on all of [0, 1] (the paper's measure, bounded);
+        ``"absolute"``: the largest $|f - t^n|$ on all of $[0, 1]$ (linear values);
+        ``"display"``: the largest difference in 8-bit sRGB steps between the encodings of
+        $f$ and $t^n$ on $[0, 1]$, the highlight alone on black as a display shows it
+        (half a step is lossless on screen). Each takes a different point of the trade-off
+        between the three figures that every result reports: ``"relative"`` the most
+        accurate peak, ``"absolute"`` the smallest linear error, ``"display"`` the
+        smallest error on screen, where dim values count 12.92 times more.
     epicenter
         The epicenter's lower bound $y_e$, in [1e-10, 1).
+    max_absolute_error
+        ``"relative"`` only: every candidate holds $|f - t^n| \le$ this on all of [0, 1]
+        (default one 8-bit step; ``None``: no bound). The fitted families are fitted
+        under it; a candidate that cannot meet it is passed over.
 
     The candidates are ranked by their error under ``criterion``, then by multiplications
     and by all operations; the first whose lobe does not jump is chosen. A lobe jumps where
@@ -247,8 +282,10 @@ def best(
     Raises
     ------
     ValueError
-        For an invalid ``n``, budget, criterion or epicenter, where no formula fits the
-        budget (it names the cheapest one), and where every one that fits jumps.
+        For an invalid ``n``, budget, criterion, epicenter or bound, where no formula fits
+        the budget (it names the cheapest one), where none within the budget meets the
+        bound (it names the smallest bound one meets), and where every one that fits
+        jumps.
 
     Examples
     --------
@@ -264,32 +301,48 @@ def best(
     s = _check_budget("max_transcendentals", max_transcendentals)
     criterion = check_criterion_option(criterion)
     epicenter = validate_epicenter(epicenter)
-    scored = _scored(n, (m, d, s), criterion, epicenter)
+    bound = check_bound_option(max_absolute_error) if criterion == "relative" else None
+    scored = _scored(n, (m, d, s), criterion, epicenter, bound)
     if not scored:
         raise ValueError(
             f"no lobe formula fits max_multiplications = {m}, max_divisions = {d}, "
             f"max_transcendentals = {s}: the cheapest are pow2-poly of degree 1 (one "
             "multiplication) and exact (one transcendental)"
         )
-    jumps = _first_continuous(scored, n)
+    within = [item for item in scored if bound is None or _holds(item, bound)]
+    if not within and bound is not None:
+        least = min(_least_bound(item) for item in scored)
+        raise ValueError(
+            f"no lobe formula within max_multiplications = {m}, max_divisions = {d}, "
+            f"max_transcendentals = {s} holds |f - t^n| <= {255 * bound:.4g}/255 on "
+            f"[0, 1] at n = {n:g}: the smallest bound one meets is {255 * least:.4g}/255 "
+            f"(max_absolute_error = {least * (1 + BOUND_RTOL):.6g})"
+        )
+    jumps = _first_continuous(within, n)
     if jumps[-1]:
         raise ValueError(
             f"every lobe formula within max_multiplications = {m}, max_divisions = {d}, "
             f"max_transcendentals = {s} jumps at n = {n}"
         )
-    error, _, _, method, options, counts, relative, absolute = scored[len(jumps) - 1]
+    chosen = within[len(jumps) - 1]
+    method, options, counts, relative, absolute = chosen[3:8]
+    display = chosen[9]
 
     prepared = prepare(method, n, **options)
     counts = dict(counts, fmas=fused_multiply_adds(method, n, **options))
+    checked = {id(item): jumped for item, jumped in zip(within, jumps)}
     considered = [
         {
             "method": item[3],
             "options": dict(item[4]),
             "error": item[0],
+            "max_absolute_error": item[7],
+            "max_display_error": item[9],
             "multiplications": item[1],
-            "jumps": jumps[position] if position < len(jumps) else None,
+            "holds_bound": bound is None or _holds(item, bound),
+            "jumps": checked.get(id(item)),
         }
-        for position, item in enumerate(scored)
+        for item in scored
     ]
 
     return BestResult(
@@ -298,22 +351,37 @@ def best(
         n,
         criterion,
         epicenter,
+        bound,
         get_method(method).formula,
         thawed_value(prepared.params),
         relative,
         absolute,
+        display,
         counts,
         considered,
     )
 
 
-def _scored(n: float, budget: tuple, criterion: str, epicenter: float) -> list:
+def _holds(item: tuple, bound: float) -> bool:
+    """Whether a scored candidate holds the bound: its absolute error is at most it."""
+    return item[7] <= bound * (1.0 + BOUND_RTOL) and "least_bound" not in item[8]
+
+
+def _least_bound(item: tuple) -> float:
+    """The smallest bound a scored candidate meets: a fitted family's absolute minimax
+    error where the bound was out of its reach, else its absolute error."""
+    return item[8].get("least_bound", item[7])
+
+
+def _scored(
+    n: float, budget: tuple, criterion: str, epicenter: float, bound=MAX_ABSOLUTE_ERROR
+) -> list:
     """``(error, multiplications, operations, method, options, counts, relative,
-    absolute)`` of every candidate within ``budget`` (multiplications, divisions,
-    transcendentals), most accurate first."""
+    absolute, params, display)`` of every candidate within ``budget`` (multiplications,
+    divisions, transcendentals), most accurate first."""
     m, d, s = budget
     scored = []
-    for method, options in candidates(m, d, s, criterion, epicenter):
+    for method, options in candidates(m, d, s, criterion, epicenter, bound):
         counts = operation_counts(method, n, **options)
         if (
             counts["multiplications"] > m
@@ -321,11 +389,23 @@ def _scored(n: float, budget: tuple, criterion: str, epicenter: float) -> list:
             or counts["transcendentals"] > s
         ):
             continue
-        relative, absolute = _measure(method, n, options, epicenter)
-        error = relative if criterion == "relative" else absolute
+        relative, absolute, display = _measure(method, n, options, epicenter)
+        error = {"relative": relative, "absolute": absolute, "display": display}[criterion]
         total = sum(counts.values())
+        params = prepare(method, n, **options).params
         scored.append(
-            (error, counts["multiplications"], total, method, options, counts, relative, absolute)
+            (
+                error,
+                counts["multiplications"],
+                total,
+                method,
+                options,
+                counts,
+                relative,
+                absolute,
+                params,
+                display,
+            )
         )
     return sorted(scored, key=lambda item: item[:3])
 
@@ -348,6 +428,7 @@ def best_choice(
     max_transcendentals: int = 0,
     criterion: str = "relative",
     epicenter: float = EPICENTER,
+    max_absolute_error: float | None = MAX_ABSOLUTE_ERROR,
 ):
     """A lobe choice for the renderers: each exponent takes the formula that :func:`best`
     chooses for it within the budget (:mod:`specshade.render.lobe_choice`).
@@ -355,6 +436,7 @@ def best_choice(
     Parameters
     ----------
     max_multiplications, max_divisions, max_transcendentals, criterion, epicenter
+    max_absolute_error
         As for :func:`best`; checked here, once.
 
     Returns
@@ -375,6 +457,7 @@ def best_choice(
     s = _check_budget("max_transcendentals", max_transcendentals)
     criterion = check_criterion_option(criterion)
     epicenter = validate_epicenter(epicenter)
+    bound = check_bound_option(max_absolute_error)
 
     @cache
     def choose(n: float) -> tuple[str, dict]:
@@ -385,6 +468,7 @@ def best_choice(
             max_transcendentals=s,
             criterion=criterion,
             epicenter=epicenter,
+            max_absolute_error=bound,
         )
         return result.method, dict(result.options)
 

@@ -9,9 +9,12 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field
 
 from .._validation import validate_epicenter, validate_exponent
-from ..defaults import EPICENTER
-from ..fitting.minimax import error_extrema, is_monotonic, max_absolute_error, theta_of
+from ..defaults import EPICENTER, MAX_ABSOLUTE_ERROR
+from ..fitting.families import BOUND_RTOL
+from ..fitting.minimax import error_extrema, is_monotonic, max_display_error, theta_of
+from ..fitting.minimax import max_absolute_error as measured_absolute_error
 from ..forms.base import thawed_value
+from ..forms.families import check_bound_option
 from ..lobes import get_method, prepare
 
 __all__ = ["FitResult", "fit"]
@@ -46,11 +49,18 @@ class FitResult:
         The largest $1 - f/t^n$ on the epicenter, 0 where the lobe never falls below $t^n$.
     max_absolute_error : float
         The largest $|f(t) - t^n|$ on all of [0, 1], the lobe clamped to [0, 1] as
-        :func:`specshade.specular` returns it (0.5/255 is 8-bit lossless).
+        :func:`specshade.specular` returns it (0.5/255 is 8-bit lossless in linear values).
     monotonic : bool
         Whether the lobe never rises as $t$ falls, checked on a dense grid of [0, 1].
     options : dict
         The options the method was prepared with (``epicenter`` left out).
+    bound : float or None
+        The bound on $|f - t^n|$ that the relative fit held (a fitted family under the
+        relative criterion), else ``None``.
+    max_display_error : float
+        The largest difference on a display, in 8-bit sRGB steps, between the lobe and
+        $t^n$ on [0, 1] (:func:`specshade.fitting.minimax.max_display_error`): the
+        highlight alone on black; half a step is lossless on screen.
     """
 
     method: str
@@ -65,12 +75,21 @@ class FitResult:
     max_absolute_error: float
     monotonic: bool
     options: dict = field(default_factory=dict)
+    bound: float | None = None
+    max_display_error: float = 0.0
 
     def to_dict(self) -> dict:
         return asdict(self)
 
 
-def fit(method: str, n, epicenter: float = EPICENTER, **options) -> FitResult:
+def fit(
+    method: str,
+    n,
+    epicenter: float = EPICENTER,
+    *,
+    max_absolute_error: float | None = MAX_ABSOLUTE_ERROR,
+    **options,
+) -> FitResult:
     r"""Fit ``method`` for exponent ``n`` and measure it on the epicenter $t^n \ge$ ``epicenter``.
 
     Methods with a free parameter (``scaled-schlick``'s ``a``, the ``k`` of ``pow2-schlick``
@@ -86,6 +105,11 @@ def fit(method: str, n, epicenter: float = EPICENTER, **options) -> FitResult:
     epicenter : float, default 0.6
         The epicenter's lower bound $y_e$, in [1e-10, 1): the error is measured where
         $t^n \ge y_e$. Methods that take an ``epicenter`` option are also fitted there.
+    max_absolute_error : float or None, default 1/255
+        For the fitted families (``pow2-poly``, ``pow2-rational``,
+        ``spherical-gaussian``) under the relative criterion: the fit minimizes the
+        relative error on the epicenter subject to $|f - t^n| \le$ this on all of
+        [0, 1]; ``None`` for no bound. Other methods and the absolute criterion ignore it.
     **options
         The method's own options (see ``get_method(method).options``).
 
@@ -99,8 +123,9 @@ def fit(method: str, n, epicenter: float = EPICENTER, **options) -> FitResult:
     Raises
     ------
     ValueError
-        For an unknown method or option, an invalid option value, or an ``n`` or
-        ``epicenter`` outside its range.
+        For an unknown method or option, an invalid option value, an ``n`` or
+        ``epicenter`` outside its range, or a bound the method cannot meet at ``n`` (the
+        message names the smallest it meets).
 
     Examples
     --------
@@ -115,7 +140,19 @@ def fit(method: str, n, epicenter: float = EPICENTER, **options) -> FitResult:
     epicenter = validate_epicenter(epicenter)
     if "epicenter" in record.options:
         options = {**options, "epicenter": epicenter}
+    bound = check_bound_option(max_absolute_error)
+    bounded = "max_absolute_error" in record.options
+    if bounded:
+        options = {**options, "max_absolute_error": bound}
     prepared = prepare(record.name, value, **options)
+    least = prepared.params.get("least_bound")
+    if least is not None:
+        raise ValueError(
+            f"{record.name} with options {_shown(options)} cannot hold |f - t^n| <= "
+            f"{255 * bound:.4g}/255 on [0, 1] at n = {value:g} under the relative "
+            f"criterion: the smallest bound it meets is {255 * least:.4g}/255 "
+            f"(max_absolute_error = {least * (1 + BOUND_RTOL):.6g})"
+        )
     extrema = error_extrema(prepared, value, epicenter)
     return FitResult(
         method=record.name,
@@ -127,7 +164,14 @@ def fit(method: str, n, epicenter: float = EPICENTER, **options) -> FitResult:
         argmax_theta=theta_of(extrema.argmax_t),
         overshoot=extrema.overshoot,
         undershoot=extrema.undershoot,
-        max_absolute_error=max_absolute_error(prepared, value),
+        max_absolute_error=measured_absolute_error(prepared, value),
         monotonic=is_monotonic(prepared, value),
-        options={k: v for k, v in options.items() if k != "epicenter"},
+        options={k: v for k, v in options.items() if k not in ("epicenter", "max_absolute_error")},
+        bound=prepared.params.get("max_absolute_error") if bounded else None,
+        max_display_error=max_display_error(prepared, value),
     )
+
+
+def _shown(options: dict) -> str:
+    shown = {k: v for k, v in options.items() if k not in ("epicenter", "max_absolute_error")}
+    return ", ".join(f"{k}={v}" for k, v in shown.items()) or "(defaults)"
