@@ -66,9 +66,13 @@ def test_frontier_is_the_best_of_each_budget_within_its_multiplications(rows_64)
     for row in rows_64:
         assert row["used_multiplications"] <= row["multiplications"]
         assert row["counts"]["multiplications"] == row["used_multiplications"]
-    for m in (2, 3, 4):
-        chosen = best_per_budget(rows_64)[m]
-        assert chosen["error"] == pytest.approx(
+    chosen = best_per_budget(rows_64)
+    # At two multiplications no formula holds |f - t^n| <= 1/255 at n = 64: best refuses.
+    assert 2 not in chosen
+    with pytest.raises(ValueError, match="smallest bound one meets"):
+        best(64, max_multiplications=2)
+    for m in (3, 4):
+        assert chosen[m]["error"] == pytest.approx(
             best(64, max_multiplications=m).max_relative_error, rel=1e-9
         )
     # Each method's error never rises with the budget.

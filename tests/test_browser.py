@@ -97,7 +97,7 @@ def highlight_difference(a: np.ndarray, b: np.ndarray) -> float:
         ("kuijk-blake", 1024, "teapot", "&view=error&scale=16"),
         ("pow2-linear", 2, "spheres", "&squarings=1"),
         ("taylor", 32, "plot", "&terms=4"),
-        ("pow2-poly", 37.5, "teapot", "&degree=4"),
+        ("pow2-poly", 37.5, "teapot", "&degree=3"),
         ("spherical-gaussian", 16, "spheres", ""),
         ("pow2-rational", 5.5, "teapot", ""),
         ("pow2-rational", 300, "plot", ""),

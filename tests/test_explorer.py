@@ -68,7 +68,7 @@ def test_the_lut_table_is_embedded_as_float32_bit_for_bit(data):
 
 def test_every_table_of_a_lobe_is_embedded_not_only_luts():
     families = explorer_data(methods=["pow2-poly", "spherical-gaussian"], scenes=())
-    for method, variant in (("pow2-poly", "3"), ("pow2-poly", "4"), ("spherical-gaussian", "")):
+    for method, variant in (("pow2-poly", "3"), ("spherical-gaussian", "")):
         lobe = families["methods"][method]["variants"][variant]["lobe"]
         options = {"degree": int(variant)} if variant else {}
         expected = export_lobe(method, uniform=True, version="300 es", **options).textures

@@ -80,8 +80,9 @@ VARIANT_OPTIONS = {
     "chebyshev": ("degree", (2, 3, 4, 5, 6, 7, 8, 9, 10)),
     "taylor": ("terms", (2, 3, 4, 5, 6)),
     "lyon": ("squarings", (0, 1, 2, 3, 4, 5)),
-    # The degrees whose relative fits are shipped for every n (squarings 4 - degree).
-    "pow2-poly": ("degree", (3, 4)),
+    # The degree whose relative fits are shipped for every n (one squaring): the bound of
+    # 1/255 on all of [0, 1] is out of the plain quartic's reach.
+    "pow2-poly": ("degree", (3,)),
 }
 PLOT_SAMPLES = 2048
 STATIC = "explorer_static"

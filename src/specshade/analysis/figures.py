@@ -43,6 +43,7 @@ from matplotlib.figure import Figure  # noqa: E402
 
 from .._files import write_atomically  # noqa: E402
 from ..fitting import fitted  # noqa: E402
+from ..fitting.minimax import error_extrema  # noqa: E402
 from ..lobes import method_names, prepare, specular  # noqa: E402
 from ..lobes.kuijk_blake1989 import kuijk_blake_constants  # noqa: E402
 from ..lobes.pow2_schlick import DEFAULT_TARGET_ERROR  # noqa: E402
@@ -392,7 +393,12 @@ def figure_error_vs_n(n_values=None):
     figure, axes = _figure(width=9.0, height=5.5)
     ax = axes[0, 0]
     for name in _approximations():
-        errors = [max(fit(name, int(n)).max_relative_error, ERROR_FLOOR) for n in n_values]
+        # The lobe at its default options, measured: where a fitted family cannot hold the
+        # relative criterion's bound at small n, that lobe holds the smallest bound it meets.
+        errors = [
+            max(error_extrema(prepare(name, int(n)), int(n)).max_relative_error, ERROR_FLOOR)
+            for n in n_values
+        ]
         ax.plot(n_values, errors, marker=".", label=name)
     _style_error_against_n(ax, "error of every approximation against n (default options)", 8)
     return figure, axes

@@ -22,7 +22,8 @@ import numpy as np
 
 from ..forms.families import CRITERIA
 from ..render import Material, Scene, load_scene, render
-from ..selection.best import best_choice
+from ..selection.best import best, best_choice
+from .measure_cache import measure_all
 
 __all__ = [
     "LOSSLESS_MULTIPLICATIONS",
@@ -220,8 +221,6 @@ def best_formula(n: float, multiplications: int, criterion: str) -> list:
     """``[method, options]`` of :func:`specshade.best` for ``n`` within ``multiplications``
     (no division, no transcendental) under ``criterion``: one task of
     :func:`worst_case_sweep`, run in parallel and cached."""
-    from ..selection.best import best
-
     result = best(float(n), max_multiplications=int(multiplications), criterion=criterion)
     return [result.method, dict(result.options)]
 
@@ -265,8 +264,6 @@ def worst_case_sweep(
         largest channel is more than one 8-bit sRGB step from the exact picture's),
         ``largest_step`` and ``lobes`` (``n``, ``method`` and ``options`` per exponent).
     """
-    from .measure_cache import measure_all
-
     loaded = {name: worst_case_scene(load_scene(name)) for name, _ in scenes}
     exponents = sorted({n for scene in loaded.values() for n in _scene_exponents(scene)})
     tasks = [(n, m, c) for n in exponents for m in budgets for c in criteria]

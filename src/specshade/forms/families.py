@@ -65,7 +65,10 @@ def check_bound_option(bound):
     message = f"option max_absolute_error = {bound!r} must be a number in (0, 1], or None"
     if isinstance(bound, bool) or not isinstance(bound, (int, float, np.integer, np.floating)):
         raise ValueError(message)
-    value = float(bound)
+    try:
+        value = float(bound)
+    except OverflowError:
+        raise ValueError(message) from None
     if not (0.0 < value <= 1.0):
         raise ValueError(message)
     return value

@@ -92,10 +92,11 @@ from ..codegen.evaluate import evaluate
 from ..codegen.graphs import method_graph
 from ..codegen.rewrite import rewrite
 from ..codegen.trace import Graph, Node, trace
+from ..defaults import EPICENTER
+from ..fitting.minimax import error_extrema, is_monotonic
 from ..forms.primitives import arccos_cephes
-from ..lobes import Prepared, canonical_name, get_method
+from ..lobes import Prepared, canonical_name, get_method, prepare
 from ..lobes.pow2_schlick import RUNTIME_SQUARINGS
-from ..selection.fit import fit as measure
 
 __all__ = [
     "ARCCOS_MODES",
@@ -296,10 +297,15 @@ def _table_texture(values: np.ndarray) -> np.ndarray:
 
 
 def _measured_lines(method: str, n: float, options: dict) -> list[str]:
-    measured = measure(method, n, **options)
+    # The lobe exported, measured as it is (a fitted family that cannot hold the relative
+    # criterion's bound at this n holds the smallest bound it meets, and is measured so).
+    epicenter = options.get("epicenter", EPICENTER)
+    takes = get_method(method).options
+    prepared = prepare(method, n, **{k: v for k, v in options.items() if k in takes})
+    error = error_extrema(prepared, n, epicenter).max_relative_error
     return [
-        f"max relative error {100 * measured.max_relative_error:.3g} % on the epicenter "
-        f"t^n >= {measured.epicenter:g}" + ("" if measured.monotonic else "; not monotone")
+        f"max relative error {100 * error:.3g} % on the epicenter t^n >= {epicenter:g}"
+        + ("" if is_monotonic(prepared, n) else "; not monotone")
     ]
 
 

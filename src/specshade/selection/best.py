@@ -264,12 +264,10 @@ def best(
         under it; a candidate that cannot meet it is passed over.
 
     The candidates are ranked by their error under ``criterion``, then by multiplications
-    and by all operations; the first whose lobe does not jump is chosen. A lobe jumps where
-    two neighbouring values of it on $2^{20} + 1$ even cosines differ by more than $t^n$'s
-    own largest step plus half an 8-bit step (:func:`specshade.analysis.largest_step`): a
-    fitted base cut to 0 where it turns, not where it meets 0, draws a hard-edged disc
-    instead of a highlight. The most accurate relative quartic (four multiplications) jumps
-    for most ``n``; four multiplications then take the cubic with one squaring.
+    and by all operations; the first whose lobe does not jump is chosen: whose neighbouring
+    values on $2^{20} + 1$ even cosines never differ by more than $t^n$'s own largest step
+    plus half an 8-bit step (:func:`specshade.analysis.largest_step`). The fitter holds
+    every family continuous; the check is there for what it returns all the same.
 
     Returns
     -------
@@ -309,41 +307,11 @@ def best(
             f"max_transcendentals = {s}: the cheapest are pow2-poly of degree 1 (one "
             "multiplication) and exact (one transcendental)"
         )
-    within = [item for item in scored if bound is None or _holds(item, bound)]
-    if not within and bound is not None:
-        least = min(_least_bound(item) for item in scored)
-        raise ValueError(
-            f"no lobe formula within max_multiplications = {m}, max_divisions = {d}, "
-            f"max_transcendentals = {s} holds |f - t^n| <= {255 * bound:.4g}/255 on "
-            f"[0, 1] at n = {n:g}: the smallest bound one meets is {255 * least:.4g}/255 "
-            f"(max_absolute_error = {least * (1 + BOUND_RTOL):.6g})"
-        )
-    jumps = _first_continuous(within, n)
-    if jumps[-1]:
-        raise ValueError(
-            f"every lobe formula within max_multiplications = {m}, max_divisions = {d}, "
-            f"max_transcendentals = {s} jumps at n = {n}"
-        )
-    chosen = within[len(jumps) - 1]
+    chosen, considered = _chosen(scored, n, (m, d, s), bound)
     method, options, counts, relative, absolute = chosen[3:8]
     display = chosen[9]
-
     prepared = prepare(method, n, **options)
     counts = dict(counts, fmas=fused_multiply_adds(method, n, **options))
-    checked = {id(item): jumped for item, jumped in zip(within, jumps)}
-    considered = [
-        {
-            "method": item[3],
-            "options": dict(item[4]),
-            "error": item[0],
-            "max_absolute_error": item[7],
-            "max_display_error": item[9],
-            "multiplications": item[1],
-            "holds_bound": bound is None or _holds(item, bound),
-            "jumps": checked.get(id(item)),
-        }
-        for item in scored
-    ]
 
     return BestResult(
         method,
@@ -360,6 +328,43 @@ def best(
         counts,
         considered,
     )
+
+
+def _chosen(scored: list, n: float, budget: tuple, bound) -> tuple:
+    """``(chosen, considered)``: the first of ``scored`` that holds the bound and does not
+    jump, and every candidate as :attr:`BestResult.considered` lists it."""
+    m, d, s = budget
+    within = [item for item in scored if bound is None or _holds(item, bound)]
+    if not within and bound is not None:
+        least = min(_least_bound(item) for item in scored)
+        raise ValueError(
+            f"no lobe formula within max_multiplications = {m}, max_divisions = {d}, "
+            f"max_transcendentals = {s} holds |f - t^n| <= {255 * bound:.4g}/255 on "
+            f"[0, 1] at n = {n:g}: the smallest bound one meets is {255 * least:.4g}/255 "
+            f"(max_absolute_error = {least * (1 + BOUND_RTOL):.6g})"
+        )
+    jumps = _first_continuous(within, n)
+    if jumps[-1]:
+        raise ValueError(
+            f"every lobe formula within max_multiplications = {m}, max_divisions = {d}, "
+            f"max_transcendentals = {s} jumps at n = {n}"
+        )
+    chosen = within[len(jumps) - 1]
+    checked = {id(item): jumped for item, jumped in zip(within, jumps)}
+    considered = [
+        {
+            "method": item[3],
+            "options": dict(item[4]),
+            "error": item[0],
+            "max_absolute_error": item[7],
+            "max_display_error": item[9],
+            "multiplications": item[1],
+            "holds_bound": bound is None or _holds(item, bound),
+            "jumps": checked.get(id(item)),
+        }
+        for item in scored
+    ]
+    return chosen, considered
 
 
 def _holds(item: tuple, bound: float) -> bool:
