@@ -122,10 +122,11 @@ def test_tables_families_regenerates_a_short_file(tmp_path):
     assert str(out) in stdout
     tables = json.loads(out.read_text())
     assert tables["n"] == [1]
-    # n = 1: t itself is the quartic 1 - x, and 2^(-lambda x) matches t best at one lambda.
-    quartic = tables["columns"]["pow2-poly/4/0/absolute"]
-    assert quartic["error"][0] < 1e-12
-    assert quartic["coefficients"][0] == pytest.approx([-1.0, 0.0, 0.0, 0.0], abs=1e-9)
+    # n = 1: t itself is 1 - x, which a base raised to a power cannot be; the relative
+    # cubic with one squaring cannot hold 1/255 there and says what it holds instead.
+    cubic = tables["columns"]["pow2-poly/3/1/relative"]
+    assert cubic["least_bound"][0] * 255 == pytest.approx(3.82, abs=0.01)
+    assert cubic["bound"][0] == pytest.approx(1.01 * cubic["least_bound"][0])
     assert family_table_path().read_bytes() == shipped
 
 

@@ -168,7 +168,6 @@ SEARCH_SLACK = {"relative": 1e-4, "absolute": 5e-3}
 COLUMN_SLACK = {
     "pow2-poly/3/1/relative": 0.6,
     "pow2-poly/4/1/absolute": 2e-2,
-    "pow2-poly/4/0/absolute": 0.1,
 }
 
 

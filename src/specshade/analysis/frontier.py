@@ -454,7 +454,7 @@ def target_sweep(n_values=range(1, 1025)) -> dict:
     (:func:`specshade.fitting.family_forms.cut_height`) is passed over; ``passed_over``
     counts the exponents where the most accurate column was.
     """
-    budgets = {"relative": ((3, 1), (4, 0)), "absolute": ((3, 2), (4, 1), (4, 0))}
+    budgets = {"relative": ((3, 1),), "absolute": ((3, 2), (4, 1))}
     result = {}
     for criterion, configs in budgets.items():
         worst64 = worst32 = (0.0, None)

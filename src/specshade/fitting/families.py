@@ -380,16 +380,15 @@ def _bounded_starts(problem: _Problem) -> list:
         "relative",
         problem.epicenter,
     )
-    _, absolute_a, _ = fit_from_starts(
-        problem.family,
-        problem.n,
-        problem.degrees,
-        problem.squarings,
-        "absolute",
-        SCALE_EPICENTER,
-        polish=False,
-    )
+    _, absolute_a, _ = _absolute_fit(problem.family, problem.n, problem.degrees, problem.squarings)
     return [_solve(problem, _solve(free)[0]), _solve(problem, absolute_a)]
+
+
+@lru_cache(maxsize=256)
+def _absolute_fit(family, n, degrees, squarings):
+    """The absolute fit of the same form, once per form and ``n``: a bounded relative fit's
+    start, and where the bound is out of reach the smallest bound it meets."""
+    return fit_from_starts(family, n, degrees, squarings, "absolute", SCALE_EPICENTER)
 
 
 # A bound counts as held where the largest absolute error measured is at most the bound times
@@ -445,9 +444,7 @@ def fit_from_starts(
     if not held and bound is not None:
         # No start meets the bound: start from the absolute fit, which holds the smallest
         # bound the form meets; where that is over the bound, hold it instead.
-        absolute, absolute_a, _ = fit_from_starts(
-            family, n, degrees, squarings, "absolute", SCALE_EPICENTER
-        )
+        absolute, absolute_a, _ = _absolute_fit(family, n, tuple(degrees), squarings)
         if absolute.error > bound:
             least_bound = absolute.error
             bound = BOUND_SLACK * least_bound

@@ -3,21 +3,23 @@ r"""Shipped fits of the lobe families for n = 1..1024, and fits on demand for th
 ``data/families.json`` holds, for every integer ``n`` in [1, 1024], the columns that win
 :func:`specshade.best`'s two reference budgets and ``pow2-poly``'s defaults:
 
-* ``pow2-poly`` under the relative criterion (epicenter 0.6) at four multiplications:
-  degree 3 with one squaring, and the plain quartic (exact for $n \le 4$);
+* ``pow2-poly`` under the relative criterion (epicenter 0.6, bounded by 1/255 on [0, 1])
+  at four multiplications: degree 3 with one squaring;
 * ``pow2-poly`` under the absolute criterion at five multiplications: degree 3 with two
-  squarings, degree 4 with one, and the plain quartic;
+  squarings, and degree 4 with one;
 * ``spherical-gaussian`` under both criteria;
 * ``pow2-rational`` at its defaults, degrees (1, 1) with four squarings (six
   multiplications and one division), under both criteria: what its run-time form reads.
 
-That is 9 columns of 1024 fits, 0.74 MB. Every other case (other ``n``, degrees, squarings,
+The plain quartic is no longer shipped: held continuous it loses to the cubic with one
+squaring at the same four multiplications under either criterion (and cannot meet the
+relative criterion's bound), and its continuous absolute fits vary from 2 to 25/255
+between neighbouring n, a poor table to read at a run-time n. That is 7 columns of 1024
+fits, 0.76 MB. Every other case (other ``n``, degrees, squarings,
 epicenters) is fitted on demand and cached; a non-integer ``n`` of a shipped column is
 fitted from the linear start and from the nearest shipped row, and the better is kept (the
-linear start alone can land in a worse minimum: the plain quartic at n = 500.5 errs 0.0127
-from it, 0.0079 from the row). ``specshade tables --families`` regenerates the file through
-joblib, one column per task, so the same code runs on any joblib backend (a Dask cluster's
-included).
+linear start alone can land in a worse minimum). ``specshade tables --families``
+regenerates the file through joblib, one column per task, locally or on a Dask cluster.
 
 Along a column the fit of ``n`` starts from that of ``n - 1`` (scaled coefficients vary
 slowly with ``n``); under the absolute criterion, every 32nd ``n`` and wherever the error
@@ -78,7 +80,6 @@ def table_columns() -> list[tuple]:
     """``(family, degrees, squarings, criterion)`` of every shipped column."""
     columns: list[tuple] = [("pow2-poly", (3,), 1, "relative")]
     columns += [("pow2-poly", (d,), 5 - d, "absolute") for d in (3, 4)]
-    columns += [("pow2-poly", (4,), 0, "absolute")]
     columns += [("pow2-rational", (1, 1), 4, criterion) for criterion in CRITERIA[:2]]
     columns += [("spherical-gaussian", (), 0, criterion) for criterion in CRITERIA[:2]]
     return columns

@@ -17,15 +17,15 @@ is at most a quarter of an 8-bit step, and $b$ is cut to 0 from there on, so the
 rises as $t$ falls and never falls by more than that at once; $b(0) = 1$ and $b$ decreases,
 so the lobe is at most 1 and exactly 1 at the peak. One more comparison flushes bases so
 small that their power would be below $2^{-126}$ to 0, as in ``pow2-schlick``. Where the
-bound is out of the form's reach (the plain quartic, four multiplications, errs about
-6/255 at best for most $n$), the relative fit holds 1.01 times the smallest bound it meets,
+bound is out of the form's reach (the plain quartic, four multiplications, errs 3 to
+7/255 at best for most $n$), the relative fit holds 1.01 times the smallest bound it meets,
 and its ``params`` say so (``least_bound``); :func:`specshade.fit` and
 :func:`specshade.best` refuse or pass over such a fit.
 
 Defaults: ``degree=3`` and ``squarings=None``, which means $j = 4 - d$ under the relative
 criterion, $j = 5 - d$ under the absolute one and $j = 6 - d$ under the display one: four,
 five or six multiplications. Degree 3 at the relative budget, degrees 3 and 4 at the
-absolute one and the plain quartic (absolute) are read from ``data/families.json`` for every
+absolute one are read from ``data/families.json`` for every
 integer $n \le 1024$; anything else is fitted on demand (about a second, a few under the
 display criterion or with degree 4, which polishes its fit) and cached.
 
@@ -34,7 +34,7 @@ the shipped fits, a float32 table of 1024 rows (one per integer $n$) read at $n$
 rows of $\lfloor n \rfloor$ and $\lfloor n \rfloor + 1$ blended linearly
 (``interpolated_row`` in ``forms.primitives``), and the formula is this one. Only the
 shipped columns are accepted (degree 3 at the relative budget, epicenter 0.6 and the default
-bound; degrees 3 and 4 at the absolute budget, and the plain quartic); other options are
+bound; degrees 3 and 4 at the absolute budget); other options are
 refused. At integer $n$ the lobe is
 the fixed-$n$ one; between integers it is not a minimax fit, and its error, measured over
 $n = k + 1/4, 1/2, 3/4$, is in the shader's comment: largest between $n = 1$ and $2$, where
