@@ -27,6 +27,7 @@ from conftest import (
     slow_families,
 )
 from specshade import fit, get_method, specular
+from specshade.fitting.families import FAMILIES
 from specshade.lobes import prepare
 
 EPS = np.finfo(np.float64).eps
@@ -39,10 +40,17 @@ MONOTONE_METHODS = tuple(m for m in METHODS if get_method(m).monotonic)
 SEEDS = st.integers(min_value=0, max_value=2**32 - 1)
 
 
+# The fitted families fit on demand at every new exponent (seconds each, under the relative
+# criterion's bound): they draw from these, the shipped integers and a few between them.
+FAMILY_EXPONENTS = (1.0, 1.5, 2.0, 3.7, 8.0, 16.5, 37.0, 64.0, 255.0, 300.5, 777.0, 1024.0)
+
+
 def exponents(method: str, low: float = 1.0, high: float | None = None):
     high = (
         exponent_upper_bound(method) if high is None else min(high, exponent_upper_bound(method))
     )
+    if method in FAMILIES:
+        return st.sampled_from([n for n in FAMILY_EXPONENTS if low <= n <= high])
     return st.floats(min_value=low, max_value=high, allow_nan=False, allow_infinity=False)
 
 

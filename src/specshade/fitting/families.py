@@ -460,12 +460,8 @@ def fit_from_starts(
         )
     if polish and problem.bound is not None:
         # Under a bound the relative problem is non-smooth (past the cut the error is t^n
-        # itself) and has local minima: on demand every start is polished and the best
-        # kept; along a table's chain, which carries its minimum from row to row, the best.
-        if not any(s is not None for s in starts):
-            held = [_polish(problem, c, fine) for c in held]
-        else:
-            held = [_polish(problem, min(held, key=lambda c: _max_error(problem, c, fine)), fine)]
+        # itself): the best start is polished along the bound.
+        held = [_polish(problem, min(held, key=lambda c: _max_error(problem, c, fine)), fine)]
     a = min(held, key=lambda c: _max_error(problem, c, fine))
     if polish and criterion != "relative" and problem.size >= POLISH_SIZE:
         # Under the absolute and display criteria the cut makes the problem non-smooth.
