@@ -158,7 +158,18 @@ def test_periphery_with_fitted_methods_refits_on_the_epicenter():
 def test_measure_record(method):
     for n in exponents_for(method, (1.0, 37.5, 256.0)):
         record = measure(method, n)
-        result = fit(method, n)
+        try:
+            result = fit(method, n)
+        except ValueError as refused:
+            # A fitted family that cannot hold the relative criterion's bound at this n:
+            # fit refuses, and the record measures the lobe as prepared (the least bound).
+            assert "smallest bound it meets" in str(refused)
+            from specshade.fitting.minimax import error_extrema
+            from specshade.lobes import prepare
+
+            extrema = error_extrema(prepare(method, n), n)
+            assert record["max_rel_error"] == extrema.max_relative_error
+            continue
         assert record["method"] == method and record["n"] == n
         assert record["max_rel_error"] == result.max_relative_error
         assert record["argmax_t"] == result.argmax_t
@@ -286,4 +297,5 @@ def test_the_cut_height_of_a_shipped_column_says_what_the_dense_step_says(n):
         if step["jumps"]:  # the jump is the lobe's height at the cut
             assert step["largest_step"] == pytest.approx(height, abs=2e-3)
         verdicts.append(step["jumps"])
-    assert any(verdicts) and not all(verdicts)  # both kinds occur among the columns
+    # The fitter holds every column continuous: none jumps, by either measure.
+    assert verdicts and not any(verdicts)

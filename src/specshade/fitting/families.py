@@ -337,9 +337,11 @@ def fit_family(
 
     Examples
     --------
-    >>> fit = fit_family("pow2-poly", 256, (2,), 2, "relative")
-    >>> round(100 * fit.error, 4)  # percent
-    0.0051
+    >>> fit = fit_family("pow2-poly", 256, (2,), 2, "relative", bound=None)
+    >>> round(100 * fit.error, 4)  # percent, unbounded but continuous
+    0.2102
+    >>> fit_family("pow2-poly", 256, (2,), 2, "relative").error >= fit.error  # within 1/255
+    True
     """
     if family not in FAMILIES:
         validate_choice(family, FAMILIES, "family")

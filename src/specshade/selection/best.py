@@ -290,8 +290,8 @@ def best(
     >>> r = best(256, max_multiplications=4)
     >>> r.method, r.operation_counts["multiplications"], r.operation_counts["divisions"]
     ('pow2-poly', 4, 0)
-    >>> r.max_relative_error < 5e-6
-    True
+    >>> r.max_relative_error < 0.005, r.max_absolute_error <= (1 / 255) * (1 + 1e-4)
+    (True, True)
     """
     n = validate_exponent(n)
     m = _check_budget("max_multiplications", max_multiplications)
