@@ -151,12 +151,7 @@ def max_absolute_error(prepared: Prepared, n: float) -> float:
     0.0902
     """
 
-    def lobe(t):
-        with np.errstate(all="ignore"):
-            value = np.asarray(prepared.formula(t, *prepared.args), dtype=np.float64)
-        return np.clip(value, 0.0, 1.0)
-
-    return measure_lobe(lobe, n, "absolute")
+    return measure_lobe(clamped_lobe(prepared), n, "absolute")
 
 
 def max_display_error(prepared: Prepared, n: float) -> float:
@@ -184,12 +179,19 @@ def max_display_error(prepared: Prepared, n: float) -> float:
     0.0
     """
 
+    return measure_lobe(clamped_lobe(prepared), n, "display")
+
+
+def clamped_lobe(prepared: Prepared):
+    """The prepared lobe as a float64 function of cosines, clamped to [0, 1] as
+    :func:`specshade.specular` returns it: what the errors on [0, 1] are measured on."""
+
     def lobe(t):
         with np.errstate(all="ignore"):
             value = np.asarray(prepared.formula(t, *prepared.args), dtype=np.float64)
         return np.clip(value, 0.0, 1.0)
 
-    return measure_lobe(lobe, n, "display")
+    return lobe
 
 
 def monotonicity_grid(n: float, epicenter: float = EPICENTER) -> np.ndarray:

@@ -23,15 +23,13 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from functools import cache
 
-import numpy as np
-
 from .._validation import short_repr, validate_epicenter, validate_exponent
 from ..analysis.metrics import largest_step
 from ..analysis.opcount import operation_counts
 from ..codegen import fuse_multiply_add, trace_method
 from ..defaults import EPICENTER, MAX_ABSOLUTE_ERROR
 from ..fitting.families import BOUND_RTOL, measure_lobe
-from ..fitting.minimax import max_absolute_error, max_display_error
+from ..fitting.minimax import clamped_lobe, max_absolute_error, max_display_error
 from ..forms.base import thawed_value
 from ..forms.families import check_bound_option, check_criterion_option
 from ..lobes import get_method, prepare
@@ -215,14 +213,8 @@ def fused_multiply_adds(method: str, n, **options) -> int:
 def _measure(method: str, n: float, options: dict, epicenter: float) -> tuple:
     """``(relative, absolute, display)`` errors of the candidate's lobe, clamped."""
     prepared = prepare(method, n, **options)
-
-    def lobe(t):
-        with np.errstate(all="ignore"):
-            value = np.asarray(prepared.formula(t, *prepared.args), dtype=float)
-        return np.clip(value, 0.0, 1.0)
-
     return (
-        measure_lobe(lobe, n, "relative", epicenter),
+        measure_lobe(clamped_lobe(prepared), n, "relative", epicenter),
         max_absolute_error(prepared, n),
         max_display_error(prepared, n),
     )
