@@ -145,6 +145,9 @@ def test_monotone_with_options(method, options, data, seed):
 
 
 def assert_within_fitted_bound(method: str, n: float, seed: int, **options):
+    if "max_absolute_error" in get_method(method).options:
+        # The epicenter alone: the families at every n, the relative criterion's bound lifted.
+        options = {"max_absolute_error": None, **options}
     result = fit(method, n, **options)
     rng = np.random.default_rng(seed)
     low = epicenter_low(n)
