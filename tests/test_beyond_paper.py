@@ -335,9 +335,20 @@ def test_the_worst_case_sweep_counts_pixels_on_the_pictures_themselves():
     for row in rows:
         lobes = {lobe["n"]: (lobe["method"], lobe["options"]) for lobe in row["lobes"]}
         assert sorted(lobes) == [1.0, 4.0, 16.0, 64.0, 256.0]
+        holds = {lobe["n"]: lobe["holds_bound"] for lobe in row["lobes"]}
         for n, (method, options) in lobes.items():
-            chosen = best(n, max_multiplications=row["multiplications"], criterion="display")
+            budget = {"max_multiplications": row["multiplications"], "criterion": "display"}
+            try:
+                chosen = best(n, **budget)
+            except ValueError as refused:
+                # No formula of the budget holds the bound: the row draws it lifted.
+                assert "the smallest bound one meets" in str(refused)
+                assert holds[n] is False
+                chosen = best(n, **budget, max_absolute_error=None)
+            else:
+                assert holds[n] is True
             assert (chosen.method, chosen.options) == (method, options)
+        assert row["holds_bound"] == all(holds.values())
         image = render(scene, lambda n: lobes[float(n)], 64.0, **views).srgb8.astype(np.int16)
         steps = np.abs(image - exact).max(axis=2)
         assert row["pixels_off"] == int(np.count_nonzero(steps > 1))
@@ -384,3 +395,40 @@ def test_best_takes_a_point_of_the_pareto_front():
         for point in front["front"]:
             strictly = [point[k] < mine[k] * (1 - 1e-6) for k in FIGURES]
             assert not (all(point[k] <= mine[k] * (1 + 1e-6) for k in FIGURES) and any(strictly))
+
+
+def test_the_sweep_draws_a_budget_beyond_the_bound_with_the_bound_lifted():
+    """At three multiplications no formula holds 1/255 at n = 16 (t^16 needs four
+    squarings): ``best`` refuses it, and the sweep's task takes the budget's best formula
+    with the bound lifted, marked as beyond it."""
+    from specshade.analysis.beyond_paper import _beyond_bound_note
+    from specshade.analysis.lossless import best_formula
+
+    with pytest.raises(ValueError, match="the smallest bound one meets is"):
+        best(16.0, max_multiplications=3)
+    method, options, holds = best_formula(16.0, 3, "relative")
+    lifted = best(16.0, max_multiplications=3, max_absolute_error=None)
+    assert (method, options, holds) == (lifted.method, lifted.options, False)
+    assert lifted.max_absolute_error > 1 / 255
+    method, options, holds = best_formula(16.0, 5, "absolute")
+    assert holds is True
+    assert (method, options) == (
+        best(16.0, max_multiplications=5, criterion="absolute").method,
+        best(16.0, max_multiplications=5, criterion="absolute").options,
+    )
+    rows = [
+        {
+            "criterion": "relative",
+            "multiplications": 3,
+            "lobes": [{"n": 16.0, "holds_bound": False}, {"n": 4.0, "holds_bound": True}],
+        },
+        {
+            "criterion": "absolute",
+            "multiplications": 3,
+            "lobes": [{"n": 16.0, "holds_bound": True}],
+        },
+    ]
+    note = _beyond_bound_note(rows)
+    assert "<code>relative</code> at 3 multiplications: n = 16." in note
+    assert "absolute" not in note.split("lifted")[1]
+    assert _beyond_bound_note(rows[1:]) == ""

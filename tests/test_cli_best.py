@@ -137,6 +137,9 @@ def test_tables_families_regenerates_a_short_file(tmp_path):
         (["--families", "--jobs", "0", "--n-max", "1", "--out", "x.json"], "--jobs 0"),
         (["--n-max", "300", "--out", "x.json"], "--n-max 300"),
         (["--scheduler", "tcp://127.0.0.1:9"], "--scheduler runs the family tables"),
+        (["--points", "--families"], "give one"),
+        (["--points", "--n-max", "3"], "--n-max does not apply"),
+        (["--points", "--jobs", "0", "--out", "x.json"], "--jobs 0"),
     ],
 )
 def test_tables_families_bad_arguments(arguments, words):

@@ -243,6 +243,12 @@ def test_the_worst_case_sweep_names_each_criterions_lossless_budget(report):
         for m in range(3, 9)
     }
     assert "The worst case at every budget" in report["page"]
+    beyond = [row for row in sweep if not row["holds_bound"]]
+    for row in sweep:
+        assert row["holds_bound"] == all(lobe["holds_bound"] for lobe in row["lobes"])
+    # Three multiplications cannot hold 1/255 at n = 16 (t^16 needs four squarings).
+    assert any(r["criterion"] == "relative" and r["multiplications"] == 3 for r in beyond)
+    assert "the bound lifted" in report["page"]
     for criterion, m in lossless_budgets(sweep).items():
         words = f"<code>{criterion}</code>: " + (
             f"from {m} multiplications" if m is not None else "at no budget up to 8"

@@ -219,6 +219,7 @@ def _sweep_text(sweep: list) -> str:
         for scene in scenes:
             cells = {
                 row["multiplications"]: f"{row['pixels_off']} ({row['largest_step']})"
+                + ("" if row.get("holds_bound", True) else " *")
                 for row in sweep
                 if row["scene"] == scene and row["criterion"] == criterion
             }
@@ -238,6 +239,32 @@ def _sweep_text(sweep: list) -> str:
         "8-bit sRGB step from the exact picture, and (in brackets) the largest step. "
         f"Lossless on these pictures (no pixel off by more than one step): {verdicts}.</p>"
         + _table(header, rows, "numbers")
+        + _beyond_bound_note(sweep)
+    )
+
+
+def _beyond_bound_note(sweep: list) -> str:
+    """Which cells of the sweep drew a formula beyond ``best``'s bound, in words."""
+    beyond = [
+        (row["criterion"], row["multiplications"], lobe["n"])
+        for row in sweep
+        for lobe in row.get("lobes", [])
+        if not lobe.get("holds_bound", True)
+    ]
+    if not beyond:
+        return ""
+    where = "; ".join(
+        f"<code>{criterion}</code> at {m} multiplications: n = "
+        + ", ".join(
+            f"{n:g}" for n in sorted({n for c, b, n in beyond if (c, b) == (criterion, m)})
+        )
+        for criterion, m in dict.fromkeys((c, b) for c, b, _ in beyond)
+    )
+    return (
+        "<p>* No formula of the budget holds <code>best</code>'s bound on the absolute "
+        "error (1/255 on [0, 1]) for some exponents of the picture, and <code>best</code> "
+        "refuses them; the cell draws the budget's best formula with the bound lifted "
+        f"(<code>max_absolute_error=None</code>): {where}.</p>"
     )
 
 

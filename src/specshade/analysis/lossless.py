@@ -218,11 +218,26 @@ def figure_lossless(comparison: dict, title: str):
 
 
 def best_formula(n: float, multiplications: int, criterion: str) -> list:
-    """``[method, options]`` of :func:`specshade.best` for ``n`` within ``multiplications``
-    (no division, no transcendental) under ``criterion``: one task of
-    :func:`worst_case_sweep`, run in parallel and cached."""
-    result = best(float(n), max_multiplications=int(multiplications), criterion=criterion)
-    return [result.method, dict(result.options)]
+    """``[method, options, holds_bound]`` of :func:`specshade.best` for ``n`` within
+    ``multiplications`` (no division, no transcendental) under ``criterion``: one task of
+    :func:`worst_case_sweep`, run in parallel and cached.
+
+    Where no formula of the budget holds ``best``'s bound on the absolute error
+    (:data:`specshade.defaults.MAX_ABSOLUTE_ERROR`), the bound is lifted and ``holds_bound``
+    is ``False``: the picture then shows what the budget's best formula draws beyond it.
+    """
+    try:
+        result = best(float(n), max_multiplications=int(multiplications), criterion=criterion)
+        holds = True
+    except ValueError:
+        result = best(
+            float(n),
+            max_multiplications=int(multiplications),
+            criterion=criterion,
+            max_absolute_error=None,
+        )
+        holds = False
+    return [result.method, dict(result.options), holds]
 
 
 def _scene_exponents(scene) -> list:
@@ -262,12 +277,18 @@ def worst_case_sweep(
     list of dict
         ``scene``, ``criterion``, ``multiplications``, ``pixels_off`` (pixels whose
         largest channel is more than one 8-bit sRGB step from the exact picture's),
-        ``largest_step`` and ``lobes`` (``n``, ``method`` and ``options`` per exponent).
+        ``largest_step``, ``holds_bound`` (whether every formula of the row holds
+        :func:`specshade.best`'s bound on the absolute error; where one cannot, the row
+        draws the budget's best formula with the bound lifted) and ``lobes`` (``n``,
+        ``method``, ``options`` and ``holds_bound`` per exponent).
     """
     loaded = {name: worst_case_scene(load_scene(name)) for name, _ in scenes}
     exponents = sorted({n for scene in loaded.values() for n in _scene_exponents(scene)})
     tasks = [(n, m, c) for n in exponents for m in budgets for c in criteria]
-    chosen = dict(zip(tasks, measure_all(best_formula, tasks, cache=cache, jobs=jobs)))
+    chosen = {
+        task: (found[0], found[1], bool(found[2]) if len(found) > 2 else True)
+        for task, found in zip(tasks, measure_all(best_formula, tasks, cache=cache, jobs=jobs))
+    }
     rows = []
     for name, size in scenes:
         scene = loaded[name]
@@ -278,7 +299,7 @@ def worst_case_sweep(
             for m in budgets:
 
                 def choose(n, m=m, criterion=criterion):
-                    method, options = chosen[(float(n), m, criterion)]
+                    method, options, _ = chosen[(float(n), m, criterion)]
                     return method, dict(options)
 
                 image = render(scene, choose, DEFAULT_EXPONENT, **views).srgb8
@@ -290,11 +311,15 @@ def worst_case_sweep(
                         "multiplications": m,
                         "pixels_off": int(np.count_nonzero(steps > 1)),
                         "largest_step": int(steps.max()),
+                        "holds_bound": all(
+                            chosen[(n, m, criterion)][2] for n in _scene_exponents(scene)
+                        ),
                         "lobes": [
                             {
                                 "n": n,
                                 "method": chosen[(n, m, criterion)][0],
                                 "options": chosen[(n, m, criterion)][1],
+                                "holds_bound": chosen[(n, m, criterion)][2],
                             }
                             for n in _scene_exponents(scene)
                         ],

@@ -19,6 +19,7 @@ from .._json import dumps
 from ..codegen import shader_source
 from ..codegen.emit import language_for
 from ..defaults import EPICENTER
+from ..fitting.family_points import POINT_EXPONENTS, generate_points, point_path, write_points
 from ..fitting.family_tables import (
     FAMILY_TABLE_N,
     family_table_path,
@@ -166,3 +167,18 @@ def family_tables(out_path, n_max, jobs: int, scheduler: str | None = None) -> N
         raise ArgumentError(str(error)) from None
     written = write_family_tables(tables, target)
     click.echo(f"wrote the family tables for n = 1..{n_max} to {written}")
+
+
+def family_points(out_path, jobs: int, scheduler: str | None = None) -> None:
+    """``specshade tables --points``: refit the shipped fits at the report's exponents."""
+    if jobs == 0:
+        raise ArgumentError("--jobs 0: give a number of workers, or -1 for one per core")
+    target = out_path if out_path is not None else point_path()
+    check_writable_file(target)
+    try:
+        points = generate_points(n_jobs=jobs, scheduler=scheduler)
+    except ValueError as error:
+        raise ArgumentError(str(error)) from None
+    written = write_points(points, target)
+    exponents = ", ".join(f"{n:g}" for n in POINT_EXPONENTS)
+    click.echo(f"wrote the fits at n = {exponents} to {written}")

@@ -13,7 +13,7 @@ from ..analysis.metrics import measure
 from ..fitting.tables import generate_tables, table_path, write_tables
 from ..lobes import get_method, method_names
 from ..selection.fit import fit
-from .best import family_tables
+from .best import family_points, family_tables
 from .common import (
     ArgumentError,
     _echo_json,
@@ -192,25 +192,44 @@ def errors_command(
     help="The tables of pow2-poly and spherical-gaussian (n = 1..1024) instead.",
 )
 @click.option(
+    "--points",
+    is_flag=True,
+    help="The fits of every family form at the report's exponents (n = 1, 4, 16, 64, 256, "
+    "1024) instead.",
+)
+@click.option(
     "--jobs",
     type=click.IntRange(-1, 1024),
     default=-1,
     show_default=True,
-    help="With --families: joblib workers (-1: one per core).",
+    help="With --families or --points: joblib workers (-1: one per core).",
 )
 @click.option(
     "--scheduler",
     default=None,
     metavar="ADDRESS",
-    help="With --families: fit on the Dask cluster of this scheduler (e.g. "
+    help="With --families or --points: fit on the Dask cluster of this scheduler (e.g. "
     "tcp://10.0.0.5:8786) instead of local processes.",
 )
 def tables_command(
-    out_path: Path | None, n_max: int | None, families: bool, jobs: int, scheduler: str | None
+    out_path: Path | None,
+    n_max: int | None,
+    families: bool,
+    points: bool,
+    jobs: int,
+    scheduler: str | None,
 ) -> None:
     """Regenerate the shipped tables of fitted parameters (n = 1..256, epicenter 0.6)."""
-    if scheduler is not None and not families:
-        raise ArgumentError("--scheduler runs the family tables: give --families with it")
+    if families and points:
+        raise ArgumentError("--families and --points write different files: give one")
+    if scheduler is not None and not (families or points):
+        raise ArgumentError(
+            "--scheduler runs the family tables or points: give --families or --points with it"
+        )
+    if points:
+        if n_max is not None:
+            raise ArgumentError("--n-max does not apply to --points (six exponents)")
+        return family_points(out_path, jobs, scheduler)
     if families:
         return family_tables(out_path, n_max, jobs, scheduler)
     n_max = 256 if n_max is None else n_max

@@ -52,7 +52,6 @@ from ..forms.families import (
 )
 from ..forms.primitives import interpolated_row, squaring_floor
 from .families import (
-    CRITERIA,
     SCALE_EPICENTER,
     FamilyFit,
     cut_point,
@@ -63,7 +62,9 @@ from .families import (
     measurement_grid,
     scaled_coefficients,
 )
+from .family_columns import column_key, table_columns
 from .family_forms import cut_height
+from .family_points import shipped_point
 
 FAMILY_TABLE_FILE = "families.json"
 FAMILY_TABLE_N = tuple(range(1, 1025))
@@ -74,26 +75,6 @@ RESTART_EVERY = 32
 # Along a column the absolute fits of four coefficients are polished (Nelder-Mead, see
 # specshade.fitting.families) every this many n; the rows between start from a polished one.
 POLISH_EVERY = 4
-
-
-def table_columns() -> list[tuple]:
-    """``(family, degrees, squarings, criterion)`` of every shipped column."""
-    columns: list[tuple] = [("pow2-poly", (3,), 1, "relative")]
-    columns += [("pow2-poly", (d,), 5 - d, "absolute") for d in (3, 4)]
-    columns += [("pow2-rational", (1, 1), 4, criterion) for criterion in CRITERIA[:2]]
-    columns += [("spherical-gaussian", (), 0, criterion) for criterion in CRITERIA[:2]]
-    return columns
-
-
-def column_key(family: str, degrees: tuple, squarings: int, criterion: str) -> str:
-    """The column's name in the file, e.g. ``"pow2-poly/3/1/relative"``.
-
-    Examples
-    --------
-    >>> column_key("pow2-poly", (3,), 1, "relative")
-    'pow2-poly/3/1/relative'
-    """
-    return "/".join([family, "+".join(str(d) for d in degrees) or "-", str(squarings), criterion])
 
 
 def _rounded(value: float) -> float:
@@ -249,7 +230,9 @@ def fitted_family(
     epicenter: float = SCALE_EPICENTER,
     bound=MAX_ABSOLUTE_ERROR,
 ) -> FamilyFit:
-    """The shipped fit where the tables cover the case, else :func:`fit_family` (cached).
+    """The shipped fit where the tables (or the shipped points of
+    :mod:`specshade.fitting.family_points`) cover the case, else :func:`fit_family`
+    (cached).
 
     Parameters
     ----------
@@ -277,6 +260,10 @@ def fitted_family(
         entry = tabulated(family, n, degrees, squarings, criterion, epicenter)
         if entry is not None and math.isfinite(entry.error):
             return entry
+        if criterion != "relative" or epicenter == SCALE_EPICENTER:
+            point = _shipped_point(family, n, degrees, squarings, criterion)
+            if point is not None:
+                return point
     fit = fit_family(family, n, degrees, squarings, criterion, epicenter, bound)
     near = None
     if bound == MAX_ABSOLUTE_ERROR or criterion != "relative":
@@ -285,6 +272,19 @@ def fitted_family(
         return fit
     started = _fit_from_row(family, fit.n, fit.degrees, squarings, fit.criterion, near)
     return started if _better(started, fit) else fit
+
+
+def _shipped_point(family, n, degrees, squarings, criterion) -> FamilyFit | None:
+    """The shipped fit at one of the report's exponents (:mod:`.family_points`), checked
+    as :func:`fit_family` checks its arguments; ``None`` where the file lacks it."""
+    try:
+        n = float(n)
+        degrees = tuple(int(d) for d in degrees)
+    except (TypeError, ValueError):
+        return None
+    if not (math.isfinite(n) and isinstance(squarings, int) and not isinstance(squarings, bool)):
+        return None
+    return shipped_point(family, n, degrees, squarings, criterion)
 
 
 def _better(one: FamilyFit, other: FamilyFit) -> bool:
