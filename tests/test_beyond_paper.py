@@ -71,7 +71,11 @@ def test_frontier_is_the_best_of_each_budget_within_its_multiplications(rows_64)
     assert 2 not in chosen
     with pytest.raises(ValueError, match="smallest bound one meets"):
         best(64, max_multiplications=2)
-    for m in (3, 4):
+    # Nor at three (t^64 needs six squarings); at four the cubic with one squaring does.
+    assert 3 not in chosen
+    with pytest.raises(ValueError, match="smallest bound one meets"):
+        best(64, max_multiplications=3)
+    for m in (4,):
         assert chosen[m]["error"] == pytest.approx(
             best(64, max_multiplications=m).max_relative_error, rel=1e-9
         )
@@ -430,5 +434,5 @@ def test_the_sweep_draws_a_budget_beyond_the_bound_with_the_bound_lifted():
     ]
     note = _beyond_bound_note(rows)
     assert "<code>relative</code> at 3 multiplications: n = 16." in note
-    assert "absolute" not in note.split("lifted")[1]
+    assert "<code>absolute</code>" not in note
     assert _beyond_bound_note(rows[1:]) == ""

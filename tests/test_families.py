@@ -267,11 +267,12 @@ def test_rational_fit_beats_schlick_and_cannot_be_polished():
     assert polished.fun >= fit.error * (1 - 1e-4)
 
 
-def test_fits_are_reproducible():
+def test_fits_are_reproducible(monkeypatch):
     first = fit_family("pow2-poly", 300.0, (3,), 2, "absolute")
     from specshade.fitting import families
 
     families._fit_cached.cache_clear()
+    monkeypatch.setenv("SPECSHADE_CACHE_DIR", "")  # made again, not read from disk
     again = fit_family("pow2-poly", 300.0, (3,), 2, "absolute")
     assert again.error == pytest.approx(first.error, rel=1e-4)
     assert again.coefficients == pytest.approx(first.coefficients, rel=1e-3)

@@ -384,10 +384,8 @@ def shipped_fits_part(context) -> str:
     rows, data = [], []
     for n in FRONTIER_EXPONENTS:
         for criterion, multiplications, configs in budgets:
-            fit = min(
-                (tabulated("pow2-poly", n, (d,), j, criterion) for d, j in configs),
-                key=lambda item: item.error,
-            )
+            shipped = [tabulated("pow2-poly", n, (d,), j, criterion) for d, j in configs]
+            fit = min((item for item in shipped if item is not None), key=lambda item: item.error)
             gaussian = tabulated("spherical-gaussian", n, (), 0, criterion)
             shown = (
                 (lambda e: f"{100 * e:.3g} %")

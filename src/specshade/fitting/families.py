@@ -84,6 +84,7 @@ from .family_problem import (  # noqa: F401 - the problem and its steps: this mo
     _slp,
     _taylor_start,
 )
+from .fit_files import load_fit, store_fit
 
 __all__ = [
     "CRITERIA",
@@ -367,7 +368,69 @@ check_bound = check_bound_option
 
 @lru_cache(maxsize=4096)
 def _fit_cached(family, n, degrees, squarings, criterion, epicenter, bound) -> FamilyFit:
-    return fit_from_starts(family, n, degrees, squarings, criterion, epicenter, bound=bound)[0]
+    arguments = (family, n, degrees, squarings, criterion, epicenter, bound)
+    kept = load_fit("fit_family", arguments, coefficient_count(family, degrees))
+    if kept is not None:
+        return fit_from_record(family, n, degrees, squarings, criterion, epicenter, kept)
+    if bound is not None and bound < (floor := _bound_floor(family, n, degrees, squarings)):
+        # Far out of the form's reach, every bound gives the same fit (the one that holds
+        # the smallest bound it meets): fitted once, for the floor.
+        fit = _fit_cached(family, n, degrees, squarings, criterion, epicenter, floor)
+    else:
+        fit = fit_from_starts(family, n, degrees, squarings, criterion, epicenter, bound=bound)[0]
+    store_fit("fit_family", arguments, fit_record(fit))
+    return fit
+
+
+def _bound_floor(family, n, degrees, squarings) -> float:
+    """Half the absolute error of the form's absolute fit: no relative fit comes near
+    holding a bound under it."""
+    return 0.5 * _absolute_fit(family, n, degrees, squarings)[0].error
+
+
+def coefficient_count(family: str, degrees: tuple) -> int:
+    """How many coefficients a fit of ``family`` and ``degrees`` has.
+
+    Examples
+    --------
+    >>> coefficient_count("pow2-rational", (2, 1)), coefficient_count("spherical-gaussian", ())
+    (3, 1)
+    """
+    return sum(degrees) if family != "spherical-gaussian" else 1
+
+
+def fit_record(fit: FamilyFit) -> dict:
+    """What a fit holds beyond its case, as JSON values (NaN as ``None``): the coefficients,
+    cut, errors and bounds; :func:`fit_from_record` reads it back."""
+    return {
+        "coefficients": [float(c) for c in fit.coefficients],
+        "cut": float(fit.cut),
+        "error": float(fit.error),
+        "absolute_error": float(fit.absolute_error),
+        "bound": fit.bound,
+        "least_bound": fit.least_bound,
+        "display_error": None if math.isnan(fit.display_error) else float(fit.display_error),
+    }
+
+
+def fit_from_record(family, n, degrees, squarings, criterion, epicenter, record) -> FamilyFit:
+    """The :class:`FamilyFit` of this case from a :func:`fit_record`."""
+    display = record.get("display_error")
+    return FamilyFit(
+        family,
+        float(n),
+        tuple(degrees),
+        int(squarings),
+        criterion,
+        float(epicenter),
+        tuple(float(c) for c in record["coefficients"]),
+        float(record["cut"]),
+        float(record["error"]),
+        float(record["absolute_error"]),
+        None if record["bound"] is None else float(record["bound"]),
+        None if record["least_bound"] is None else float(record["least_bound"]),
+        math.nan if display is None else float(display),
+    )
 
 
 def _bounded_starts(problem: _Problem) -> list:

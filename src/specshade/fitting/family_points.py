@@ -16,8 +16,6 @@ one joblib task per form, locally or on a Dask cluster.
 from __future__ import annotations
 
 import json
-import math
-from dataclasses import asdict
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
@@ -26,7 +24,15 @@ from .._cluster import on_cluster
 from .._files import write_json
 from ..defaults import MAX_ABSOLUTE_ERROR
 from ..forms.base import frozen_value
-from .families import CRITERIA, RATIONAL_DEGREES, SCALE_EPICENTER, FamilyFit, fit_family
+from .families import (
+    CRITERIA,
+    RATIONAL_DEGREES,
+    SCALE_EPICENTER,
+    FamilyFit,
+    fit_family,
+    fit_from_record,
+    fit_record,
+)
 from .family_columns import column_key, table_columns
 
 __all__ = [
@@ -67,21 +73,12 @@ def _key(family: str, degrees: tuple, squarings: int, criterion: str) -> str:
     return column_key(family, tuple(degrees), squarings, criterion)
 
 
-def _record(fit: FamilyFit) -> dict:
-    """A fit as JSON: every field, NaN as ``None``."""
-    return {
-        name: (None if isinstance(value, float) and math.isnan(value) else value)
-        for name, value in asdict(fit).items()
-        if name not in ("family", "degrees", "squarings", "criterion", "epicenter")
-    }
-
-
 def fit_points(form: tuple, exponents=POINT_EXPONENTS) -> dict:
     """``{str(n): record}`` of one form's fits at ``exponents``: one joblib task of
     :func:`generate_points`."""
     family, degrees, squarings, criterion = form
     return {
-        f"{n:g}": _record(fit_family(family, float(n), degrees, squarings, criterion))
+        f"{n:g}": fit_record(fit_family(family, float(n), degrees, squarings, criterion))
         for n in exponents
     }
 
@@ -147,19 +144,6 @@ def shipped_point(family, n, degrees, squarings, criterion) -> FamilyFit | None:
     record = shipped["fits"].get(_key(family, degrees, squarings, criterion), {}).get(f"{n:g}")
     if record is None:
         return None
-    display = record["display_error"]
-    return FamilyFit(
-        family,
-        float(n),
-        tuple(degrees),
-        int(squarings),
-        criterion,
-        SCALE_EPICENTER,
-        tuple(record["coefficients"]),
-        record["cut"],
-        record["error"],
-        record["absolute_error"],
-        record["bound"],
-        record["least_bound"],
-        math.nan if display is None else display,
+    return fit_from_record(
+        family, float(n), tuple(degrees), int(squarings), criterion, SCALE_EPICENTER, record
     )

@@ -54,10 +54,13 @@ from ..forms.primitives import interpolated_row, squaring_floor
 from .families import (
     SCALE_EPICENTER,
     FamilyFit,
+    coefficient_count,
     cut_point,
     family_lobe,
     fit_family,
+    fit_from_record,
     fit_from_starts,
+    fit_record,
     measure_lobe,
     measurement_grid,
     scaled_coefficients,
@@ -65,6 +68,7 @@ from .families import (
 from .family_columns import column_key, table_columns
 from .family_forms import cut_height
 from .family_points import shipped_point
+from .fit_files import load_fit, store_fit
 
 FAMILY_TABLE_FILE = "families.json"
 FAMILY_TABLE_N = tuple(range(1, 1025))
@@ -308,10 +312,16 @@ def _fit_from_row(family, n, degrees, squarings, criterion, near) -> FamilyFit:
     """The fit of ``n`` started from the shipped fit ``near`` of a neighbouring integer, as
     the table's chain starts each fit from the last; on demand, for an ``n`` between or past
     the rows, it lands in the chain's minimum where the linear start may not."""
+    arguments = (family, n, degrees, squarings, criterion, near.n, near.coefficients)
+    kept = load_fit("fit_from_row", arguments, coefficient_count(family, degrees))
+    if kept is not None:
+        return fit_from_record(family, n, degrees, squarings, criterion, SCALE_EPICENTER, kept)
     start = scaled_coefficients(family, degrees, near.n, near.coefficients)
-    return fit_from_starts(
+    fit = fit_from_starts(
         family, n, degrees, squarings, criterion, SCALE_EPICENTER, (start,), relative_start=False
     )[0]
+    store_fit("fit_from_row", arguments, fit_record(fit))
+    return fit
 
 
 # --------------------------------------------------------------------------- run-time n
