@@ -18,6 +18,7 @@ from specshade.analysis.report import (
     SectionBuilder,
     write_report,
 )
+from specshade.fitting.family_tables import tabulated
 
 pytestmark = pytest.mark.slow  # a whole report
 
@@ -101,7 +102,7 @@ def test_claims_table_has_every_claim_with_the_json_verdicts(report):
 def test_every_referenced_file_exists(report):
     out = report["out"]
     images = report["parser"].images
-    beyond = ["beyond_paper.png", "beyond_frontier.png"]
+    beyond = ["beyond_paper.png", "beyond_frontier.png", "beyond_pareto.png"]
     beyond += ["lossless_teapot.png", "lossless_spheres.png"]
     beyond += ["lossless_teapot_black.png", "lossless_spheres_black.png"]
     assert sorted(images) == sorted([spec.filename for spec in FIGURES] + beyond)
@@ -167,10 +168,20 @@ def test_beyond_the_paper_section_states_the_shipped_fits(report):
     rows = json.loads((report["out"] / "beyond_paper.json").read_text(encoding="utf-8"))
     assert sorted({row["n"] for row in rows}) == [16, 64, 256, 1024]
     for row in rows:
-        target = 5e-6 if row["criterion"] == "relative" else 0.5 / 255
+        # Continuous and bounded by 1/255, four multiplications reach 0.35 % at worst over
+        # n = 2..1024 (docs/measurements.md); five stay under half a step from n = 3.
+        target = 0.0035 if row["criterion"] == "relative" else 0.5 / 255
         assert row["degree"] + row["squarings"] <= row["multiplications"]
         assert 0.0 <= row["error"] <= target
+        fit = tabulated(
+            "pow2-poly", row["n"], (row["degree"],), row["squarings"], row["criterion"]
+        )
+        assert row["error"] == fit.error
         assert row["spherical_gaussian_error"] > 0.0
+    relative = [100 * row["error"] for row in rows if row["criterion"] == "relative"]
+    assert (
+        f"errs {min(relative):.3g} % to {max(relative):.3g} % on the epicenter" in report["page"]
+    )
 
 
 def test_beyond_the_paper_has_the_frontier_of_three_criteria_and_the_pareto_fronts(report):

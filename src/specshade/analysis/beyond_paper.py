@@ -419,9 +419,14 @@ def shipped_fits_part(context) -> str:
         "<h3>The shipped fits</h3><p>Division-free lobes b(1 - t)^(2^j), b a minimax-fitted "
         "polynomial "
         "(<code>pow2-poly</code>), and the spherical Gaussian exp2(&lambda;(t - 1)) "
-        "(one multiplication and one exp2), from the shipped tables. Targets: 0.0005 % "
-        "relative on the epicenter at four multiplications, 0.5/255 absolute on [0, 1] at "
-        "five. <code>specshade best</code> chooses among every family for any budget.</p>"
+        "(one multiplication and one exp2), from the shipped tables. The targets were "
+        "0.0005 % relative on the epicenter at four multiplications and 0.5/255 absolute "
+        "on [0, 1] at five. Held continuous and within 1/255 on all of [0, 1], the best "
+        "four-multiplication fit errs "
+        + _worst_relative(data)
+        + " on the epicenter at these exponents, far from the first (the unbounded "
+        "quartic that met it jumped by 48/255); the second is met. "
+        "<code>specshade best</code> chooses among every family for any budget.</p>"
         '<figure><img src="beyond_paper.png" alt="shipped fits against n">'
         "<figcaption>Error of each shipped fit against n, with the targets.</figcaption>"
         "</figure>"
@@ -439,6 +444,12 @@ def shipped_fits_part(context) -> str:
         )
         + '<p>Data: <a href="beyond_paper.json">beyond_paper.json</a>.</p>'
     )
+
+
+def _worst_relative(data: list) -> str:
+    """The range of the relative rows' errors of :func:`shipped_fits_part`, in words."""
+    errors = [row["error"] for row in data if row["criterion"] == "relative"]
+    return f"{100 * min(errors):.3g} % to {100 * max(errors):.3g} %"
 
 
 def build_beyond_paper(context, jobs=None) -> Section:
