@@ -436,3 +436,28 @@ def test_the_sweep_draws_a_budget_beyond_the_bound_with_the_bound_lifted():
     assert "<code>relative</code> at 3 multiplications: n = 16." in note
     assert "<code>absolute</code>" not in note
     assert _beyond_bound_note(rows[1:]) == ""
+
+
+def test_a_formula_exact_to_rounding_is_drawn_a_decade_below_the_rest():
+    from specshade.analysis.frontier import figure_pareto
+
+    fronts = [
+        {
+            "n": 16,
+            "multiplications": 4,
+            "front": [
+                {"relative": 1e-3, "absolute": 1e-3, "display": 2.0},
+                {"relative": 1e-4, "absolute": 1e-3, "display": 8.0},
+            ],
+        },
+        {
+            "n": 16,
+            "multiplications": 5,
+            "front": [{"relative": 1e-15, "absolute": 1e-16, "display": 1e-13}],
+        },
+    ]
+    figure, (axis,) = figure_pareto(fronts)
+    exact = axis.get_lines()[1]
+    assert list(exact.get_xdata()) == [pytest.approx(0.2)]
+    assert list(exact.get_ydata()) == [pytest.approx(0.1 * 100 * 1e-4)]
+    assert any(text.get_text() == "exact to rounding" for text in axis.texts)

@@ -408,14 +408,26 @@ def figure_pareto(fronts: list):
     figure = Figure(figsize=(3.4 * len(exponents) + 1.0, 3.4), layout="constrained")
     axes = figure.subplots(1, len(exponents), squeeze=False)[0]
     for axis, n in zip(axes, exponents):
-        for front in (f for f in fronts if f["n"] == n):
+        here = [f for f in fronts if f["n"] == n]
+        # A formula exact to rounding (t^16 by four squarings: 1e-13 steps) is drawn a
+        # decade below the smallest error of the rest, and marked, so as not to squeeze it.
+        rest = [p for f in here for p in f["front"] if p["display"] > ROUNDING_STEPS]
+        floor_x = 0.1 * min((p["display"] for p in rest), default=1.0)
+        floor_y = 0.1 * min((100 * p["relative"] for p in rest), default=1.0)
+        exact = False
+        for front in here:
             points = sorted(front["front"], key=lambda p: p["display"])
-            axis.loglog(
-                [max(p["display"], EXACT_FLOOR) for p in points],
-                [max(100 * p["relative"], EXACT_FLOOR) for p in points],
-                marker="o",
-                markersize=3,
-                label=f"{front['multiplications']} mult.",
+            x = [max(p["display"], floor_x) for p in points]
+            y = [max(100 * p["relative"], floor_y) for p in points]
+            exact = exact or any(p["display"] <= ROUNDING_STEPS for p in points)
+            axis.loglog(x, y, marker="o", markersize=3, label=f"{front['multiplications']} mult.")
+        if exact:
+            axis.annotate(
+                "exact to rounding",
+                (floor_x, floor_y),
+                fontsize=7,
+                xytext=(4, 4),
+                textcoords="offset points",
             )
         axis.axvline(0.5, color="black", linestyle=":", linewidth=0.8)
         axis.set_title(f"n = {n:g}", fontsize=9)
@@ -539,6 +551,8 @@ _UNITS = {
     "display": (1.0, "max display error (sRGB steps)"),
 }
 EXACT_FLOOR = 1e-10
+# A display error at most this (in 8-bit steps) is rounding: the formula is t^n itself.
+ROUNDING_STEPS = 1e-6
 
 
 def figure_family_frontier(grid: dict):
