@@ -291,3 +291,23 @@ def test_measure_lobe_against_closed_forms():
     assert measure_lobe(lambda t: np.ones_like(t), 5.0, "absolute") == pytest.approx(1.0)
     # t^3 against t^2: t^2 - t^3 peaks at t = 2/3, at 4/27.
     assert measure_lobe(lambda t: t**3, 2.0, "absolute") == pytest.approx(4 / 27, rel=1e-10)
+
+
+@pytest.mark.parametrize(
+    ("degree", "squarings", "n"), [(2, 3, 64.0), (2, 2, 256.0), (4, 0, 37.0), (3, 1, 5.5)]
+)
+def test_lifting_the_bound_never_raises_the_relative_error(degree, squarings, n):
+    """The unbounded problem holds fewer constraints than the bounded one: its fit errs at
+    most as much on the epicenter, measured here on both lobes' own formulas."""
+    bounded = fit_family("pow2-poly", n, (degree,), squarings, "relative")
+    free = fit_family("pow2-poly", n, (degree,), squarings, "relative", bound=None)
+    assert free.bound is None and bounded.bound is not None
+    low = 0.6 ** (1.0 / n)
+    t = np.linspace(low, 1.0, 200001)
+    measured = {}
+    for name, lifted in (("bounded", {}), ("free", {"max_absolute_error": None})):
+        options = {"degree": degree, "squarings": squarings, **lifted}
+        y = specular(t, n, "pow2-poly", backend="numpy", **options)
+        measured[name] = float(np.max(np.abs(y / t**n - 1.0)))
+    # Errors are measured to about four significant digits (BOUND_RTOL).
+    assert measured["free"] <= measured["bounded"] * (1 + 1e-4) + 1e-15

@@ -192,7 +192,8 @@ def test_fitted_family_and_prepare_read_the_points(shipped):
     assert shipped_point("pow2-poly", 64.5, (2,), 3, "relative") is None
     assert shipped_point("pow2-poly", 64.0, (4,), 9, "relative") is None
     loose = fitted_family("pow2-poly", 64, (2,), 3, "relative", bound=None)
-    assert loose.bound is None and list(loose.coefficients) != record["coefficients"]
+    # Lifting the bound can only lower the error (the bounded fit is one of its starts).
+    assert loose.bound is None and loose.error <= fit.error
 
 
 def test_best_at_a_shipped_exponent_names_the_points_formula():

@@ -503,6 +503,21 @@ def fit_from_starts(
         candidates.append(_solve(problem, relative_a))
     if bound is not None and relative_start:
         candidates += _bounded_starts(problem)
+    elif criterion == "relative" and relative_start:
+        # The bounded fit is one more start of the unbounded one (it holds fewer
+        # constraints, so it can only do better): without it, the bounded fit's polish
+        # could leave the unbounded one behind.
+        held_fit = _fit_cached(
+            family,
+            float(n),
+            tuple(degrees),
+            int(squarings),
+            "relative",
+            epicenter,
+            MAX_ABSOLUTE_ERROR,
+        )
+        start = np.asarray(scaled_coefficients(family, tuple(degrees), n, held_fit.coefficients))
+        candidates += [(start, held_fit.error), _solve(problem, start)]
     fine = problem.grid(4001)
     held = [c[0] for c in candidates if math.isfinite(c[1]) and problem.admissible(c[0])]
     least_bound = None
