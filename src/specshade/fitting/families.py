@@ -449,6 +449,24 @@ def _bounded_starts(problem: _Problem) -> list:
     return [_solve(problem, _solve(free)[0]), _solve(problem, absolute_a)]
 
 
+def _unbounded_starts(problem: _Problem) -> list:
+    """The bounded fit, as it is and as a start: the unbounded problem holds fewer
+    constraints, so it can only do better (without it, the bounded fit's polish and extra
+    starts could leave the unbounded one behind)."""
+    family, degrees, n = problem.family, tuple(problem.degrees), float(problem.n)
+    held = _fit_cached(
+        family,
+        n,
+        degrees,
+        int(problem.squarings),
+        "relative",
+        problem.epicenter,
+        MAX_ABSOLUTE_ERROR,
+    )
+    start = np.asarray(scaled_coefficients(family, degrees, n, held.coefficients))
+    return [(start, held.error), _solve(problem, start)]
+
+
 @lru_cache(maxsize=256)
 def _absolute_fit(family, n, degrees, squarings):
     """The absolute fit of the same form, once per form and ``n``: a bounded relative fit's
@@ -504,20 +522,7 @@ def fit_from_starts(
     if bound is not None and relative_start:
         candidates += _bounded_starts(problem)
     elif criterion == "relative" and relative_start:
-        # The bounded fit is one more start of the unbounded one (it holds fewer
-        # constraints, so it can only do better): without it, the bounded fit's polish
-        # could leave the unbounded one behind.
-        held_fit = _fit_cached(
-            family,
-            float(n),
-            tuple(degrees),
-            int(squarings),
-            "relative",
-            epicenter,
-            MAX_ABSOLUTE_ERROR,
-        )
-        start = np.asarray(scaled_coefficients(family, tuple(degrees), n, held_fit.coefficients))
-        candidates += [(start, held_fit.error), _solve(problem, start)]
+        candidates += _unbounded_starts(problem)
     fine = problem.grid(4001)
     held = [c[0] for c in candidates if math.isfinite(c[1]) and problem.admissible(c[0])]
     least_bound = None
