@@ -36,13 +36,21 @@ from ._version import __version__
 CACHE_ENVIRONMENT = "SPECSHADE_CACHE_DIR"
 
 
-def cache_folder() -> Path | None:
-    """The folder of generated kernel modules, or ``None`` where the disk cache is off."""
+def cache_root() -> Path | None:
+    """specshade's cache folder (``$SPECSHADE_CACHE_DIR``, else
+    ``$XDG_CACHE_HOME/specshade``, else ``~/.cache/specshade``), or ``None`` where the disk
+    cache is off (``SPECSHADE_CACHE_DIR=""``)."""
     configured = os.environ.get(CACHE_ENVIRONMENT)
     if configured is not None:
-        return Path(configured) / "kernels" if configured else None
+        return Path(configured) if configured else None
     base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(base) / "specshade" / "kernels"
+    return Path(base) / "specshade"
+
+
+def cache_folder() -> Path | None:
+    """The folder of generated kernel modules, or ``None`` where the disk cache is off."""
+    root = cache_root()
+    return None if root is None else root / "kernels"
 
 
 @functools.cache

@@ -30,7 +30,7 @@ from importlib import resources
 from pathlib import Path
 
 from .._files import write_json
-from .._kernel_files import CACHE_ENVIRONMENT, code_fingerprint
+from .._kernel_files import cache_root, code_fingerprint
 
 __all__ = ["fit_folder", "fits_fingerprint", "load_fit", "store_fit"]
 
@@ -39,11 +39,8 @@ _FIELDS = ("coefficients", "cut", "error", "absolute_error", "bound", "least_bou
 
 def fit_folder() -> Path | None:
     """The folder of kept fits, or ``None`` where the disk cache is off."""
-    configured = os.environ.get(CACHE_ENVIRONMENT)
-    if configured is not None:
-        return Path(configured) / "fits" if configured else None
-    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(base) / "specshade" / "fits"
+    root = cache_root()
+    return None if root is None else root / "fits"
 
 
 @functools.cache
